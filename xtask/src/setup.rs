@@ -1,0 +1,126 @@
+//! `cargo xtask setup`: idempotent installation of what the build and the tests need.
+//!
+//! - libmujoco.so from the `mujoco` wheel on PyPI, at the version mujoco-rs wraps, in .deps/mujoco/lib
+//! - the wasm32-wasip2 rustup target (plugins)
+//! - a Python venv in .venv with the interop tools of xtask/requirements.txt
+
+use crate::util::{locked_version, output, run as sh};
+use anyhow::{Context, bail};
+use std::fs;
+use std::path::Path;
+use std::process::Command;
+
+pub fn run(root: &Path) -> anyhow::Result<()> {
+    mujoco(root)?;
+    wasm_target()?;
+    venv(root)?;
+    Ok(())
+}
+
+fn python() -> String {
+    std::env::var("CELLHOST_PYTHON").unwrap_or_else(|_| "python3".into())
+}
+
+/// The MuJoCo version is the `+mj-X.Y.Z` suffix of mujoco-rs's version, so the two never drift.
+pub fn mujoco_version(root: &Path) -> anyhow::Result<String> {
+    let v = locked_version(root, "mujoco-rs")?;
+    match v.split_once("+mj-") {
+        Some((_, mj)) => Ok(mj.to_string()),
+        None => bail!("mujoco-rs version {v} has no +mj-X.Y.Z suffix"),
+    }
+}
+
+fn mujoco(root: &Path) -> anyhow::Result<()> {
+    let version = mujoco_version(root)?;
+    let dir = root.join(".deps/mujoco");
+    let lib = dir.join("lib");
+    let stamp = dir.join("VERSION");
+    if fs::read_to_string(&stamp).ok().as_deref() == Some(version.as_str())
+        && lib.join("libmujoco.so").exists()
+    {
+        println!("setup: MuJoCo {version} present in {}", lib.display());
+        return Ok(());
+    }
+    println!("setup: fetching the mujoco=={version} wheel from PyPI");
+    let wheels = root.join(".deps/wheels");
+    sh(Command::new(python())
+        .args([
+            "-m",
+            "pip",
+            "download",
+            "--quiet",
+            "--no-deps",
+            "--only-binary=:all:",
+        ])
+        .arg(format!("mujoco=={version}"))
+        .arg("--dest")
+        .arg(&wheels))
+    .context("pip could not fetch the mujoco wheel (is PyPI reachable?)")?;
+    let prefix = format!("mujoco-{version}-");
+    let wheel = fs::read_dir(&wheels)?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .find(|p| {
+            p.file_name()
+                .and_then(|n| n.to_str())
+                .is_some_and(|n| n.starts_with(&prefix) && n.ends_with(".whl"))
+        })
+        .with_context(|| format!("no {prefix}*.whl in {}", wheels.display()))?;
+
+    // A wheel is a zip; Python's zipfile reads it without any tool the machine may lack.
+    let _ = fs::remove_dir_all(&lib);
+    fs::create_dir_all(&lib)?;
+    let so = format!("libmujoco.so.{version}");
+    let script = format!(
+        "import sys, zipfile\nz = zipfile.ZipFile(sys.argv[1])\n\
+         open(sys.argv[2], 'wb').write(z.read('mujoco/{so}'))\n"
+    );
+    sh(Command::new(python())
+        .args(["-c", &script])
+        .arg(&wheel)
+        .arg(lib.join(&so)))?;
+    std::os::unix::fs::symlink(&so, lib.join("libmujoco.so"))?;
+    fs::write(&stamp, &version)?;
+    println!("setup: MuJoCo {version} unpacked into {}", lib.display());
+    Ok(())
+}
+
+fn wasm_target() -> anyhow::Result<()> {
+    const TARGET: &str = "wasm32-wasip2";
+    let installed = output(Command::new("rustup").args(["target", "list", "--installed"]))
+        .context("rustup is needed to add the wasm32-wasip2 target")?;
+    if installed.lines().any(|l| l.trim() == TARGET) {
+        println!("setup: rustup target {TARGET} present");
+        return Ok(());
+    }
+    sh(Command::new("rustup").args(["target", "add", TARGET]))
+}
+
+fn venv(root: &Path) -> anyhow::Result<()> {
+    let requirements = fs::read_to_string(root.join("xtask/requirements.txt"))?;
+    let zenoh = locked_version(root, "zenoh")?;
+    if !requirements.contains(&format!("eclipse-zenoh=={zenoh}\n")) {
+        bail!("xtask/requirements.txt must pin eclipse-zenoh=={zenoh}, the zenoh crate's version");
+    }
+    let venv = root.join(".venv");
+    let stamp = venv.join("cellhost-requirements.txt");
+    if fs::read_to_string(&stamp).ok().as_deref() == Some(requirements.as_str()) {
+        println!("setup: Python venv .venv up to date");
+        return Ok(());
+    }
+    println!("setup: creating the Python venv .venv");
+    if !venv.join("bin/python").exists() {
+        sh(Command::new(python()).args(["-m", "venv"]).arg(&venv))?;
+    }
+    sh(Command::new(venv.join("bin/python"))
+        .args([
+            "-m",
+            "pip",
+            "install",
+            "--quiet",
+            "--disable-pip-version-check",
+            "-r",
+        ])
+        .arg(root.join("xtask/requirements.txt")))?;
+    fs::write(&stamp, requirements)?;
+    Ok(())
+}
