@@ -1,0 +1,33 @@
+//! JSON in and out, with the version check every message gets before its fields are read.
+
+use crate::VERSION;
+use serde::Serialize;
+use serde::de::DeserializeOwned;
+
+#[derive(Debug, Clone, thiserror::Error)]
+pub enum ProtocolError {
+    #[error("not valid JSON: {0}")]
+    Json(String),
+    #[error("message has no `v` field (the protocol version, {VERSION})")]
+    NoVersion,
+    #[error("unknown protocol version {0}; this side speaks {VERSION}")]
+    UnknownVersion(u64),
+    #[error("bad message: {0}")]
+    Fields(String),
+}
+
+/// Parses a message: JSON, then `v`, then the fields (unknown fields are errors).
+pub fn decode<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, ProtocolError> {
+    let value: serde_json::Value =
+        serde_json::from_slice(bytes).map_err(|e| ProtocolError::Json(e.to_string()))?;
+    match value.get("v").and_then(serde_json::Value::as_u64) {
+        None => return Err(ProtocolError::NoVersion),
+        Some(v) if v != VERSION as u64 => return Err(ProtocolError::UnknownVersion(v)),
+        Some(_) => {}
+    }
+    serde_json::from_value(value).map_err(|e| ProtocolError::Fields(e.to_string()))
+}
+
+pub fn encode<T: Serialize>(message: &T) -> Vec<u8> {
+    serde_json::to_vec(message).expect("protocol messages always serialise")
+}
