@@ -1,0 +1,308 @@
+//! The client: one zenoh session, subscriptions to frames, state and events, and one method
+//! per command. Every call that waits takes a timeout.
+
+use crate::Frame;
+use cell_config::CellConfig;
+use cell_protocol::*;
+use serde::Serialize;
+use serde::de::DeserializeOwned;
+use std::time::{Duration, Instant};
+use zenoh::Wait;
+use zenoh::handlers::{FifoChannelHandler, RingChannel, RingChannelHandler};
+use zenoh::pubsub::{Publisher, Subscriber};
+use zenoh::sample::Sample;
+
+#[derive(Debug, thiserror::Error)]
+pub enum CellError {
+    #[error("zenoh: {0}")]
+    Zenoh(String),
+    #[error("no answer on {key} within {timeout:?} (is the cell running and reachable?)")]
+    Timeout { key: String, timeout: Duration },
+    #[error("the cell refused: {0}")]
+    Refused(ErrorReply),
+    #[error("the cell sent something this client cannot read: {0}")]
+    Protocol(String),
+}
+
+impl CellError {
+    /// The cell's own error, when it answered with one.
+    pub fn refusal(&self) -> Option<&ErrorReply> {
+        match self {
+            CellError::Refused(e) => Some(e),
+            _ => None,
+        }
+    }
+}
+
+fn zerr(e: impl std::fmt::Display) -> CellError {
+    CellError::Zenoh(e.to_string())
+}
+
+pub struct Cell {
+    session: zenoh::Session,
+    keys: Keys,
+    frames: Subscriber<RingChannelHandler<Sample>>,
+    states: Subscriber<RingChannelHandler<Sample>>,
+    events: Subscriber<FifoChannelHandler<Sample>>,
+    twist: Publisher<'static>,
+}
+
+impl Cell {
+    /// Opens a session to the cell described by `cell`, at `endpoints`.
+    pub fn connect(cell: &CellConfig, endpoints: &Endpoints) -> Result<Self, CellError> {
+        let config = zenoh_config(endpoints).map_err(zerr)?;
+        let session = zenoh::open(config).wait().map_err(zerr)?;
+        let keys = Keys::new(&cell.id);
+        // Only the newest frames matter to a controller; a slow one must not see stale ones.
+        let frames = session
+            .declare_subscriber(keys.camera(&cell.camera.name))
+            .with(RingChannel::new(2))
+            .wait()
+            .map_err(zerr)?;
+        let states = session
+            .declare_subscriber(keys.state())
+            .with(RingChannel::new(1))
+            .wait()
+            .map_err(zerr)?;
+        let events = session.declare_subscriber(keys.events()).wait().map_err(zerr)?;
+        let twist = session
+            .declare_publisher(keys.cmd_twist())
+            .express(true)
+            .wait()
+            .map_err(zerr)?;
+        Ok(Self {
+            session,
+            keys,
+            frames,
+            states,
+            events,
+            twist,
+        })
+    }
+
+    pub fn keys(&self) -> &Keys {
+        &self.keys
+    }
+
+    /// Whether the cell's liveliness token is present now.
+    pub fn is_alive(&self, timeout: Duration) -> bool {
+        self.session
+            .liveliness()
+            .get(self.keys.health())
+            .timeout(timeout)
+            .wait()
+            .ok()
+            .and_then(|r| r.recv().ok())
+            .is_some_and(|reply| reply.result().is_ok())
+    }
+
+    /// Waits until the cell is alive (its liveliness token is seen).
+    pub fn wait_alive(&self, timeout: Duration) -> Result<(), CellError> {
+        let deadline = Instant::now() + timeout;
+        while Instant::now() < deadline {
+            if self.is_alive(Duration::from_millis(500)) {
+                return Ok(());
+            }
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        Err(CellError::Timeout {
+            key: self.keys.health(),
+            timeout,
+        })
+    }
+
+    /// The next frame to arrive (or the newest one not yet taken).
+    pub fn next_frame(&self, timeout: Duration) -> Result<Frame, CellError> {
+        let sample = self
+            .frames
+            .recv_timeout(timeout)
+            .map_err(zerr)?
+            .ok_or_else(|| CellError::Timeout {
+                key: self.frames.key_expr().to_string(),
+                timeout,
+            })?;
+        let meta: FrameMeta = sample
+            .attachment()
+            .ok_or_else(|| CellError::Protocol("frame without attachment".into()))
+            .and_then(|a| decode(&a.to_bytes()).map_err(|e| CellError::Protocol(e.to_string())))?;
+        let rgb = sample.payload().to_bytes().into_owned();
+        if rgb.len() != meta.width as usize * meta.height as usize * 3 || meta.encoding != "rgb8" {
+            return Err(CellError::Protocol(format!(
+                "frame of {} bytes does not match {}x{} {}",
+                rgb.len(),
+                meta.width,
+                meta.height,
+                meta.encoding
+            )));
+        }
+        Ok(Frame { meta, rgb })
+    }
+
+    /// Drops frames already received, so that the next one is taken after this call.
+    pub fn skip_frames(&self) {
+        while let Ok(Some(_)) = self.frames.try_recv() {}
+    }
+
+    /// The newest robot state (waits for one if none arrived yet).
+    pub fn state(&self, timeout: Duration) -> Result<State, CellError> {
+        let sample = self
+            .states
+            .recv_timeout(timeout)
+            .map_err(zerr)?
+            .ok_or_else(|| CellError::Timeout {
+                key: self.keys.state(),
+                timeout,
+            })?;
+        decode(&sample.payload().to_bytes()).map_err(|e| CellError::Protocol(e.to_string()))
+    }
+
+    /// A state published after this call.
+    pub fn fresh_state(&self, timeout: Duration) -> Result<State, CellError> {
+        while let Ok(Some(_)) = self.states.try_recv() {}
+        self.state(timeout)
+    }
+
+    /// Events the cell reported since the last call.
+    pub fn events(&self) -> Vec<Event> {
+        let mut out = Vec::new();
+        while let Ok(Some(s)) = self.events.try_recv() {
+            if let Ok(e) = decode(&s.payload().to_bytes()) {
+                out.push(e);
+            }
+        }
+        out
+    }
+
+    pub fn twist(&self, t: &Twist) -> Result<(), CellError> {
+        self.twist.put(encode(t)).wait().map_err(zerr)
+    }
+
+    /// Puts raw bytes on a key (for tests of what the cell does with garbage).
+    pub fn put_raw(&self, key: &str, bytes: Vec<u8>) -> Result<(), CellError> {
+        self.session.put(key, bytes).wait().map_err(zerr)
+    }
+
+    /// One query, the first reply: Ok(payload) or Err(error payload).
+    pub fn query_raw(
+        &self,
+        key: &str,
+        bytes: Vec<u8>,
+        timeout: Duration,
+    ) -> Result<Result<Vec<u8>, Vec<u8>>, CellError> {
+        let replies = self
+            .session
+            .get(key)
+            .payload(bytes)
+            .timeout(timeout)
+            .wait()
+            .map_err(zerr)?;
+        let reply = replies.recv().map_err(|_| CellError::Timeout {
+            key: key.to_string(),
+            timeout,
+        })?;
+        Ok(match reply.into_result() {
+            Ok(sample) => Ok(sample.payload().to_bytes().into_owned()),
+            Err(err) => Err(err.payload().to_bytes().into_owned()),
+        })
+    }
+
+    fn call<Q: Serialize, R: DeserializeOwned>(
+        &self,
+        key: &str,
+        req: &Q,
+        timeout: Duration,
+    ) -> Result<R, CellError> {
+        match self.query_raw(key, encode(req), timeout)? {
+            Ok(bytes) => decode(&bytes).map_err(|e| CellError::Protocol(e.to_string())),
+            Err(bytes) => Err(match decode::<ErrorReply>(&bytes) {
+                Ok(e) => CellError::Refused(e),
+                Err(e) => CellError::Protocol(format!("unreadable error reply: {e}")),
+            }),
+        }
+    }
+
+    /// Moves the tool to `pose` in a straight line; returns when it got there.
+    pub fn move_to(&self, pose: Pose, speed: Option<f64>, timeout: Duration) -> Result<MoveDone, CellError> {
+        self.call(
+            &self.keys.cmd_move(),
+            &MoveRequest {
+                v: VERSION,
+                pose,
+                speed,
+            },
+            timeout,
+        )
+    }
+
+    pub fn gripper(
+        &self,
+        action: GripperAction,
+        force: Option<f64>,
+        width: Option<f64>,
+        timeout: Duration,
+    ) -> Result<GripperDone, CellError> {
+        self.call(
+            &self.keys.cmd_gripper(),
+            &GripperRequest {
+                v: VERSION,
+                action,
+                force,
+                width,
+            },
+            timeout,
+        )
+    }
+
+    pub fn recover(&self, timeout: Duration) -> Result<(), CellError> {
+        let _: Ack = self.call(&self.keys.cmd_recover(), &RecoverRequest { v: VERSION }, timeout)?;
+        Ok(())
+    }
+
+    // ---- simulator administration ----
+
+    pub fn sim_reset(&self, seed: Option<u64>, timeout: Duration) -> Result<Truth, CellError> {
+        self.call(
+            &self.keys.sim_reset(),
+            &ResetRequest { v: VERSION, seed },
+            timeout,
+        )
+    }
+
+    pub fn sim_place(&self, objects: Vec<Placement>, timeout: Duration) -> Result<Truth, CellError> {
+        self.call(
+            &self.keys.sim_objects(),
+            &SetObjectsRequest { v: VERSION, objects },
+            timeout,
+        )
+    }
+
+    pub fn sim_truth(&self, timeout: Duration) -> Result<Truth, CellError> {
+        self.call(&self.keys.sim_truth(), &TruthRequest { v: VERSION }, timeout)
+    }
+
+    pub fn sim_clock(&self, req: ClockRequest, timeout: Duration) -> Result<ClockState, CellError> {
+        self.call(&self.keys.sim_clock(), &req, timeout)
+    }
+
+    /// A PNG of a named scene camera.
+    pub fn sim_render(
+        &self,
+        camera: &str,
+        width: Option<u32>,
+        height: Option<u32>,
+        timeout: Duration,
+    ) -> Result<Vec<u8>, CellError> {
+        let req = RenderRequest {
+            v: VERSION,
+            camera: camera.into(),
+            width,
+            height,
+        };
+        match self.query_raw(&self.keys.sim_render(), encode(&req), timeout)? {
+            Ok(png) => Ok(png),
+            Err(bytes) => Err(decode::<ErrorReply>(&bytes)
+                .map(CellError::Refused)
+                .unwrap_or_else(|e| CellError::Protocol(e.to_string()))),
+        }
+    }
+}

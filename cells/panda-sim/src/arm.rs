@@ -1,0 +1,446 @@
+//! Cartesian control of the arm: twists and straight-line moves turned into joint targets for
+//! the position servos, through damped-least-squares IK on the MuJoCo Jacobian.
+//!
+//! The controller keeps a reference tool pose and a desired joint vector `q_des` whose own
+//! forward kinematics follows that reference. The servos get `q_des` plus a velocity
+//! feed-forward (`ctrl = q_des + kv/kp * dq_des`, exact for MuJoCo's affine position servo),
+//! so the arm tracks without the lag of a pure position servo.
+
+use crate::fk::Kinematics;
+use crate::ik::{Joints, dls, rotation_error};
+use crate::kinematics::REST_POSTURE;
+use crate::scene::Scene;
+use cell_config::Workspace;
+use cell_protocol::{ArmMode, ErrorCode, ErrorReply, MoveRequest, Pose, Twist};
+use nalgebra::{Isometry3, UnitQuaternion, Vector3, Vector4, Vector6};
+
+/// Panda joint velocity limits, rad/s, used at 80%.
+const JOINT_SPEED: [f64; 7] = [2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 2.61];
+/// How fast `q_des` closes on the reference, 1/s.
+const TRACK_GAIN: f64 = 100.0;
+/// `q_des` this far from the reference means a joint limit or singularity holds it back.
+const TRACK_TOL: (f64, f64) = (0.005, 0.035);
+/// A twist this many times over the speed limit is a bug, not a request to go fast.
+const ABSURD: f64 = 10.0;
+
+#[derive(Debug, Clone)]
+pub struct ArmLimits {
+    pub linear_speed: f64,
+    pub angular_speed: f64,
+    pub linear_accel: f64,
+    pub angular_accel: f64,
+    pub deadman_s: f64,
+    pub workspace: Workspace,
+}
+
+#[derive(Debug, Clone)]
+struct MovePlan {
+    start: Isometry3<f64>,
+    goal: Isometry3<f64>,
+    t0: f64,
+    duration: f64,
+}
+
+#[derive(Debug, Clone)]
+enum Motion {
+    Idle,
+    Twist { target: Vector4<f64>, last: f64 },
+    Move(MovePlan),
+    Fault(String),
+}
+
+/// What a control step has to report.
+#[derive(Debug, Clone)]
+pub enum ArmEvent {
+    MoveDone {
+        pose: Pose,
+        duration_s: f64,
+    },
+    MoveFailed(ErrorReply),
+    /// The arm stopped or held back on its own (deadman, workspace edge, joint limit).
+    Notice(ErrorCode, String),
+}
+
+pub struct Arm {
+    kin: Kinematics,
+    limits: ArmLimits,
+    servo_lead: [f64; 7],
+    rest: Joints,
+    q_des: Joints,
+    reference: Isometry3<f64>,
+    /// Commanded tool velocity in twist mode: vx, vy, vz, wz.
+    vel: Vector4<f64>,
+    motion: Motion,
+    /// Set when the workspace edge already clipped the current twist stream (warn once).
+    clipped: bool,
+}
+
+impl Arm {
+    pub fn new(scene: &Scene, limits: ArmLimits) -> Self {
+        let m = &scene.model;
+        // kv / kp of each servo: gainprm[0] = kp, biasprm[2] = -kv.
+        let servo_lead = std::array::from_fn(|i| {
+            let a = scene.arm_act[i];
+            -m.actuator_biasprm()[a][2] / m.actuator_gainprm()[a][0]
+        });
+        let mut kin = Kinematics::new(scene, 0.01);
+        let rest = Joints::from(REST_POSTURE);
+        let reference = kin.tcp(&rest);
+        Self {
+            kin,
+            limits,
+            servo_lead,
+            rest,
+            q_des: rest,
+            reference,
+            vel: Vector4::zeros(),
+            motion: Motion::Idle,
+            clipped: false,
+        }
+    }
+
+    pub fn kinematics(&mut self) -> &mut Kinematics {
+        &mut self.kin
+    }
+
+    pub fn rest(&self) -> Joints {
+        self.rest
+    }
+
+    /// Joint angles that put the tool at `pose`, from the rest posture (for resets).
+    pub fn solve_from_rest(&mut self, pose: &Isometry3<f64>) -> Option<Joints> {
+        let rest = self.rest;
+        self.kin.solve(&rest, pose, &rest)
+    }
+
+    /// Hold still at `q` (after a reset or a fault).
+    pub fn hold(&mut self, q: Joints) {
+        self.q_des = q;
+        self.reference = self.kin.tcp(&q);
+        self.vel = Vector4::zeros();
+        if !matches!(self.motion, Motion::Fault(_)) {
+            self.motion = Motion::Idle;
+        }
+    }
+
+    pub fn reset(&mut self, q: Joints) {
+        self.motion = Motion::Idle;
+        self.hold(q);
+    }
+
+    pub fn mode(&self) -> ArmMode {
+        match self.motion {
+            Motion::Idle => ArmMode::Idle,
+            Motion::Twist { .. } => ArmMode::Twist,
+            Motion::Move(_) => ArmMode::Move,
+            Motion::Fault(_) => ArmMode::Fault,
+        }
+    }
+
+    pub fn fault_reason(&self) -> Option<&str> {
+        match &self.motion {
+            Motion::Fault(r) => Some(r),
+            _ => None,
+        }
+    }
+
+    pub fn is_moving(&self) -> bool {
+        matches!(self.motion, Motion::Move(_))
+    }
+
+    fn refuse_in_fault(&self) -> Result<(), ErrorReply> {
+        match &self.motion {
+            Motion::Fault(r) => Err(ErrorReply::new(
+                ErrorCode::Fault,
+                format!("the arm is stopped by a fault ({r}); send cmd/recover first"),
+            )),
+            _ => Ok(()),
+        }
+    }
+
+    /// Stops the arm where it is and refuses motion until [`Arm::recover`].
+    pub fn fault(&mut self, reason: String, q_actual: Joints) {
+        self.motion = Motion::Fault(reason);
+        self.hold(q_actual);
+    }
+
+    pub fn recover(&mut self, q_actual: Joints) {
+        self.motion = Motion::Idle;
+        self.hold(q_actual);
+    }
+
+    /// A new twist. Invalid ones are refused and stop the arm: a controller that sends garbage
+    /// should not keep the arm moving on its last good command.
+    pub fn twist(&mut self, t: &Twist, now: f64) -> Result<(), ErrorReply> {
+        self.refuse_in_fault()?;
+        let lin = Vector3::new(t.vx, t.vy, t.vz);
+        let problem = if !t.is_finite() {
+            Some("contains NaN or infinity".to_string())
+        } else if lin.norm() > ABSURD * self.limits.linear_speed
+            || t.wz.abs() > ABSURD * self.limits.angular_speed
+        {
+            Some(format!(
+                "{:.3} m/s, {:.3} rad/s is far beyond the limits ({} m/s, {} rad/s)",
+                lin.norm(),
+                t.wz,
+                self.limits.linear_speed,
+                self.limits.angular_speed
+            ))
+        } else {
+            None
+        };
+        if let Some(p) = problem {
+            self.stop(now);
+            return Err(ErrorReply::new(
+                ErrorCode::BadRequest,
+                format!("twist refused, arm stopping: {p}"),
+            ));
+        }
+        let lin = lin.cap_magnitude(self.limits.linear_speed);
+        let wz = t.wz.clamp(-self.limits.angular_speed, self.limits.angular_speed);
+        if !matches!(self.motion, Motion::Twist { .. }) {
+            self.clipped = false;
+        }
+        self.motion = Motion::Twist {
+            target: Vector4::new(lin.x, lin.y, lin.z, wz),
+            last: now,
+        };
+        Ok(())
+    }
+
+    /// Decelerate to a stop (as if the twists had stopped coming).
+    pub fn stop(&mut self, now: f64) {
+        if let Motion::Twist { target, last } = &mut self.motion {
+            *target = Vector4::zeros();
+            *last = now;
+        } else if matches!(self.motion, Motion::Move(_)) {
+            self.motion = Motion::Twist {
+                target: Vector4::zeros(),
+                last: now,
+            };
+        }
+    }
+
+    /// Checks and plans a straight-line move; the move then runs in [`Arm::step`].
+    pub fn start_move(&mut self, req: &MoveRequest, now: f64) -> Result<(), ErrorReply> {
+        self.refuse_in_fault()?;
+        let bad = |m: String| Err(ErrorReply::new(ErrorCode::BadRequest, m));
+        if !req.pose.is_finite() {
+            return bad("pose contains NaN or infinity".into());
+        }
+        let qn = req.pose.quaternion().norm();
+        if (qn - 1.0).abs() > 1e-3 {
+            return bad(format!("pose quaternion has norm {qn:.6}, expected 1"));
+        }
+        let speed = match req.speed {
+            None => self.limits.linear_speed,
+            Some(s) if s.is_finite() && s > 0.0 => s.min(self.limits.linear_speed),
+            Some(s) => return bad(format!("speed {s} must be a positive number of m/s")),
+        };
+        let xyz = req.pose.xyz();
+        if !self.limits.workspace.contains(xyz) {
+            let w = &self.limits.workspace;
+            return Err(ErrorReply::new(
+                ErrorCode::OutOfWorkspace,
+                format!(
+                    "target {xyz:?} is outside the workspace x {:?} y {:?} z {:?}",
+                    w.x, w.y, w.z
+                ),
+            ));
+        }
+        let goal = req.pose.isometry();
+        let start = self.reference;
+        // Walk the path in joint space before moving: a move that cannot finish never starts.
+        let mut q = self.q_des;
+        for k in 1..=20 {
+            let s = k as f64 / 20.0;
+            let waypoint = interpolate(&start, &goal, s);
+            match self.kin.solve(&q, &waypoint, &self.rest) {
+                Some(next) => q = next,
+                None => {
+                    return Err(ErrorReply::new(
+                        ErrorCode::Unreachable,
+                        format!(
+                            "no joint configuration within the limits reaches {:.0}% of the way to the target",
+                            s * 100.0
+                        ),
+                    ));
+                }
+            }
+        }
+        let dist = (goal.translation.vector - start.translation.vector).norm();
+        let angle = start.rotation.angle_to(&goal.rotation);
+        let duration = min_jerk_duration(dist, speed, self.limits.linear_accel).max(min_jerk_duration(
+            angle,
+            self.limits.angular_speed,
+            self.limits.angular_accel,
+        ));
+        self.motion = Motion::Move(MovePlan {
+            start,
+            goal,
+            t0: now,
+            duration,
+        });
+        Ok(())
+    }
+
+    /// One control step: returns the servo targets (ctrl of the seven arm actuators).
+    pub fn step(
+        &mut self,
+        now: f64,
+        dt: f64,
+        actual: &Isometry3<f64>,
+        dq_actual: &Joints,
+        events: &mut Vec<ArmEvent>,
+    ) -> [f64; 7] {
+        let feedforward = self.advance_reference(now, dt, actual, dq_actual, events);
+        let q_old = self.q_des;
+        self.track(feedforward, dt, events);
+        let qd = (self.q_des - q_old) / dt;
+        std::array::from_fn(|i| self.q_des[i] + self.servo_lead[i] * qd[i])
+    }
+
+    /// Moves the reference pose along the current motion; returns its velocity (feed-forward).
+    fn advance_reference(
+        &mut self,
+        now: f64,
+        dt: f64,
+        actual: &Isometry3<f64>,
+        dq_actual: &Joints,
+        events: &mut Vec<ArmEvent>,
+    ) -> Vector6<f64> {
+        match &mut self.motion {
+            Motion::Idle | Motion::Fault(_) => Vector6::zeros(),
+            Motion::Twist { target, last } => {
+                if now - *last > self.limits.deadman_s && *target != Vector4::zeros() {
+                    *target = Vector4::zeros();
+                    events.push(ArmEvent::Notice(
+                        ErrorCode::Timeout,
+                        format!(
+                            "deadman: no twist for {:.0} ms, arm stopping",
+                            self.limits.deadman_s * 1e3
+                        ),
+                    ));
+                }
+                let target = *target;
+                let dv = target - self.vel;
+                let lin = dv.xyz().cap_magnitude(self.limits.linear_accel * dt);
+                let ang =
+                    dv.w.clamp(-self.limits.angular_accel * dt, self.limits.angular_accel * dt);
+                self.vel += Vector4::new(lin.x, lin.y, lin.z, ang);
+                if target == Vector4::zeros() && self.vel == Vector4::zeros() {
+                    self.motion = Motion::Idle;
+                }
+                let p = self.reference.translation.vector + self.vel.xyz() * dt;
+                let clamped = Vector3::from(self.limits.workspace.clamp(p.into()));
+                if clamped != p {
+                    for i in 0..3 {
+                        if clamped[i] != p[i] {
+                            self.vel[i] = 0.0;
+                        }
+                    }
+                    if !self.clipped {
+                        self.clipped = true;
+                        events.push(ArmEvent::Notice(
+                            ErrorCode::OutOfWorkspace,
+                            "twist would leave the workspace: motion held at its edge".into(),
+                        ));
+                    }
+                }
+                self.reference.translation.vector = clamped;
+                self.reference.rotation =
+                    UnitQuaternion::from_axis_angle(&Vector3::z_axis(), self.vel.w * dt)
+                        * self.reference.rotation;
+                Vector6::new(self.vel.x, self.vel.y, self.vel.z, 0.0, 0.0, self.vel.w)
+            }
+            Motion::Move(plan) => {
+                let tau = ((now - plan.t0) / plan.duration.max(1e-9)).clamp(0.0, 1.0);
+                let (s, ds) = min_jerk(tau);
+                self.reference = interpolate(&plan.start, &plan.goal, s);
+                let rate = ds / plan.duration.max(1e-9);
+                let dp = plan.goal.translation.vector - plan.start.translation.vector;
+                let dr = rotation_error(&plan.start.rotation, &plan.goal.rotation);
+                if tau < 1.0 {
+                    return Vector6::new(dp.x, dp.y, dp.z, dr.x, dr.y, dr.z) * rate;
+                }
+                let e = (plan.goal.translation.vector - actual.translation.vector).norm();
+                let a = actual.rotation.angle_to(&plan.goal.rotation);
+                let elapsed = now - plan.t0;
+                if e < 0.001 && a < 0.01 && dq_actual.amax() < 0.02 {
+                    events.push(ArmEvent::MoveDone {
+                        pose: Pose::from_isometry(actual),
+                        duration_s: elapsed,
+                    });
+                    self.motion = Motion::Idle;
+                } else if elapsed > plan.duration + 3.0 {
+                    events.push(ArmEvent::MoveFailed(ErrorReply::new(
+                        ErrorCode::Timeout,
+                        format!(
+                            "the arm did not settle on the target ({:.1} mm, {:.2} deg off)",
+                            e * 1e3,
+                            a.to_degrees()
+                        ),
+                    )));
+                    self.motion = Motion::Idle;
+                }
+                Vector6::zeros()
+            }
+        }
+    }
+
+    /// Moves `q_des` so that its tool pose follows the reference.
+    fn track(&mut self, feedforward: Vector6<f64>, dt: f64, events: &mut Vec<ArmEvent>) {
+        let (pose, j) = self.kin.eval(&self.q_des);
+        let ep = self.reference.translation.vector - pose.translation.vector;
+        let er = rotation_error(&pose.rotation, &self.reference.rotation);
+        if ep.norm() > TRACK_TOL.0 || er.norm() > TRACK_TOL.1 {
+            // The joints cannot follow: give up the reference where the arm really can be.
+            self.reference = pose;
+            self.vel = Vector4::zeros();
+            let msg = "a joint limit or singularity holds the arm back; it stopped".to_string();
+            match self.motion {
+                Motion::Move(_) => {
+                    events.push(ArmEvent::MoveFailed(ErrorReply::new(ErrorCode::JointLimit, msg)))
+                }
+                Motion::Twist { .. } => events.push(ArmEvent::Notice(ErrorCode::JointLimit, msg)),
+                _ => {}
+            }
+            if !matches!(self.motion, Motion::Fault(_)) {
+                self.motion = Motion::Idle;
+            }
+            return;
+        }
+        let v = feedforward + Vector6::new(ep.x, ep.y, ep.z, er.x, er.y, er.z) * TRACK_GAIN;
+        let pull = (self.rest - self.q_des) * 0.5;
+        let mut dq = dls(&j, &v, 0.02, &pull);
+        let over = (0..7)
+            .map(|i| dq[i].abs() / (0.8 * JOINT_SPEED[i]))
+            .fold(1.0, f64::max);
+        dq /= over;
+        let (lo, hi) = self.kin.limits();
+        self.q_des = (self.q_des + dq * dt).zip_zip_map(lo, hi, |q, l, h| q.clamp(l, h));
+    }
+}
+
+/// Pose a fraction `s` of the way from `a` to `b`: straight line and slerp.
+fn interpolate(a: &Isometry3<f64>, b: &Isometry3<f64>, s: f64) -> Isometry3<f64> {
+    Isometry3::from_parts(
+        a.translation.vector.lerp(&b.translation.vector, s).into(),
+        a.rotation.slerp(&b.rotation, s),
+    )
+}
+
+/// Minimum-jerk profile: position and velocity (per unit of normalised time) at tau in [0, 1].
+fn min_jerk(tau: f64) -> (f64, f64) {
+    let t2 = tau * tau;
+    (
+        t2 * tau * (10.0 - 15.0 * tau + 6.0 * t2),
+        30.0 * t2 * (1.0 - tau) * (1.0 - tau),
+    )
+}
+
+/// Shortest minimum-jerk duration for a distance under a speed and an acceleration limit
+/// (the profile peaks at 1.875 d/T in speed and 5.774 d/T^2 in acceleration).
+fn min_jerk_duration(distance: f64, speed: f64, accel: f64) -> f64 {
+    (1.875 * distance / speed).max((5.774 * distance / accel).sqrt())
+}
