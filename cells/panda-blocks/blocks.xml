@@ -2,8 +2,9 @@
   Ten toy blocks, beech-wood density (700 kg/m^3), painted. Every block is at most 6 cm across
   the axis a top-down grasp closes along (the gripper opens 8 cm). Two look-alike pairs: red
   cube / red cuboid (size) and blue cylinder / blue hexagon (shape). Each body's origin is the
-  middle of the block's height, its mesh vertices are inline; MuJoCo collides with the convex
-  hull of each mesh, so the star is built from six convex pieces.
+  centroid of the block's footprint at half its height: where a grasp centres and where the
+  wrist camera sees the middle of the block. Mesh vertices are inline; MuJoCo collides with the
+  convex hull of each mesh, so the star is built from six convex pieces.
 -->
 <mujoco model="blocks">
   <default>
@@ -25,7 +26,7 @@
 
     <mesh name="hexagon" vertex="0.02598 0 -0.02 0.01299 0.0225 -0.02 -0.01299 0.0225 -0.02 -0.02598 0 -0.02 -0.01299 -0.0225 -0.02 0.01299 -0.0225 -0.02 0.02598 0 0.02 0.01299 0.0225 0.02 -0.01299 0.0225 0.02 -0.02598 0 0.02 -0.01299 -0.0225 0.02 0.01299 -0.0225 0.02"/>
     <mesh name="triangle" vertex="0 0.03175 -0.015 -0.0275 -0.01588 -0.015 0.0275 -0.01588 -0.015 0 0.03175 0.015 -0.0275 -0.01588 0.015 0.0275 -0.01588 0.015"/>
-    <mesh name="half_disc" vertex="0.03 -0.015 -0.015 0.02898 -0.00724 -0.015 0.02598 0 -0.015 0.02121 0.00621 -0.015 0.015 0.01098 -0.015 0.00776 0.01398 -0.015 0 0.015 -0.015 -0.00776 0.01398 -0.015 -0.015 0.01098 -0.015 -0.02121 0.00621 -0.015 -0.02598 0 -0.015 -0.02898 -0.00724 -0.015 -0.03 -0.015 -0.015 0.03 -0.015 0.015 0.02898 -0.00724 0.015 0.02598 0 0.015 0.02121 0.00621 0.015 0.015 0.01098 0.015 0.00776 0.01398 0.015 0 0.015 0.015 -0.00776 0.01398 0.015 -0.015 0.01098 0.015 -0.02121 0.00621 0.015 -0.02598 0 0.015 -0.02898 -0.00724 0.015 -0.03 -0.015 0.015"/>
+    <mesh name="half_disc" vertex="0.03 -0.01273 -0.015 0.02898 -0.00497 -0.015 0.02598 0.00227 -0.015 0.02121 0.00848 -0.015 0.015 0.01325 -0.015 0.00776 0.01625 -0.015 0 0.01727 -0.015 -0.00776 0.01625 -0.015 -0.015 0.01325 -0.015 -0.02121 0.00848 -0.015 -0.02598 0.00227 -0.015 -0.02898 -0.00497 -0.015 -0.03 -0.01273 -0.015 0.03 -0.01273 0.015 0.02898 -0.00497 0.015 0.02598 0.00227 0.015 0.02121 0.00848 0.015 0.015 0.01325 0.015 0.00776 0.01625 0.015 0 0.01727 0.015 -0.00776 0.01625 0.015 -0.015 0.01325 0.015 -0.02121 0.00848 0.015 -0.02598 0.00227 0.015 -0.02898 -0.00497 0.015 -0.03 -0.01273 0.015"/>
     <mesh name="pentagon" vertex="0 0.028 -0.0175 -0.02663 0.00865 -0.0175 -0.01646 -0.02265 -0.0175 0.01646 -0.02265 -0.0175 0.02663 0.00865 -0.0175 0 0.028 0.0175 -0.02663 0.00865 0.0175 -0.01646 -0.02265 0.0175 0.01646 -0.02265 0.0175 0.02663 0.00865 0.0175"/>
     <mesh name="star_core" vertex="-0.00718 0.00989 -0.0125 -0.01162 -0.00378 -0.0125 0 -0.01222 -0.0125 0.01162 -0.00378 -0.0125 0.00718 0.00989 -0.0125 -0.00718 0.00989 0.0125 -0.01162 -0.00378 0.0125 0 -0.01222 0.0125 0.01162 -0.00378 0.0125 0.00718 0.00989 0.0125"/>
     <mesh name="star_point0" vertex="0 0.032 -0.0125 0.00718 0.00989 -0.0125 -0.00718 0.00989 -0.0125 0 0.032 0.0125 0.00718 0.00989 0.0125 -0.00718 0.00989 0.0125"/>
@@ -68,8 +69,8 @@
     </body>
     <body name="block08" pos="0.58 0.0 0.015" childclass="block">
       <freejoint name="block08"/>
-      <geom type="box" pos="0 -0.01 0" size="0.03 0.01 0.015" material="paint_purple"/>
-      <geom type="box" pos="-0.02 0.01 0" size="0.01 0.01 0.015" material="paint_purple"/>
+      <geom type="box" pos="0.005 -0.005 0" size="0.03 0.01 0.015" material="paint_purple"/>
+      <geom type="box" pos="-0.015 0.015 0" size="0.01 0.01 0.015" material="paint_purple"/>
     </body>
     <body name="block09" pos="0.58 0.10 0.0125" childclass="block">
       <freejoint name="block09"/>

@@ -34,8 +34,9 @@ workspace:                        # the tool centre point stays inside this box
 limits:
   linear_speed: 0.25              # m/s, collaborative speed
   angular_speed: 1.0              # rad/s about the vertical
-  linear_accel: 1.5               # m/s^2; also the deceleration of a stop
+  linear_accel: 1.5               # m/s^2
   angular_accel: 6.0              # rad/s^2
+  stop_accel: 5.0                 # m/s^2: deceleration of a stop (deadman, refused twist)
   deadman_ms: 100                 # no twist for this long: the arm stops
 
 gripper:

@@ -40,13 +40,14 @@
 
   <worldbody>
     <!--
-      A large soft key light from above and in front (bulbradius gives the shadows a penumbra)
-      and a weaker fill light from the side that casts no shadow.
+      The key light comes from the side, high (like a window or a side lamp): the hand's shadow
+      then always falls outside the wrist image, so a block under the gripper is never half in
+      shadow, while the blocks still cast shadows. A fill light from the other side and the
+      headlight soften the shadows.
     -->
-    <light name="key" type="spot" pos="0.8 -0.25 2.0" dir="-0.2 0.12 -1" cutoff="40" exponent="1"
-           diffuse="0.42 0.41 0.40" specular="0.2 0.2 0.2" ambient="0.05 0.05 0.05"
-           castshadow="true"/>
-    <light name="fill" type="directional" pos="0.4 1.5 1.5" dir="0 -1 -0.8"
+    <light name="key" type="spot" pos="0.55 -1.6 1.9" dir="-0.03 0.64 -0.76" cutoff="35" exponent="1"
+           diffuse="0.45 0.44 0.42" specular="0.2 0.2 0.2" ambient="0.05 0.05 0.05" castshadow="true"/>
+    <light name="fill" type="directional" pos="0.4 1.5 1.5" dir="0 -0.6 -0.8"
            diffuse="0.22 0.23 0.25" specular="0 0 0" castshadow="false"/>
 
     <geom name="floor" type="plane" pos="0 0 -0.75" size="3 3 0.05" material="floor"/>

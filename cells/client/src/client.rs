@@ -10,6 +10,7 @@ use std::time::{Duration, Instant};
 use zenoh::Wait;
 use zenoh::handlers::{FifoChannelHandler, RingChannel, RingChannelHandler};
 use zenoh::pubsub::{Publisher, Subscriber};
+use zenoh::qos::CongestionControl;
 use zenoh::sample::Sample;
 
 #[derive(Debug, thiserror::Error)]
@@ -56,7 +57,7 @@ impl Cell {
         // Only the newest frames matter to a controller; a slow one must not see stale ones.
         let frames = session
             .declare_subscriber(keys.camera(&cell.camera.name))
-            .with(RingChannel::new(2))
+            .with(RingChannel::new(1))
             .wait()
             .map_err(zerr)?;
         let states = session
@@ -65,8 +66,10 @@ impl Cell {
             .wait()
             .map_err(zerr)?;
         let events = session.declare_subscriber(keys.events()).wait().map_err(zerr)?;
+        // A command must not vanish under congestion (a lockstep cell would wait for it).
         let twist = session
             .declare_publisher(keys.cmd_twist())
+            .congestion_control(CongestionControl::Block)
             .express(true)
             .wait()
             .map_err(zerr)?;
@@ -138,6 +141,19 @@ impl Cell {
         Ok(Frame { meta, rgb })
     }
 
+    /// The first frame taken after the cell's time `stamp_ns` (older ones are skipped). A
+    /// lockstep controller pairs each command with the frame that follows it this way.
+    pub fn next_frame_after(&self, stamp_ns: u64, timeout: Duration) -> Result<Frame, CellError> {
+        let deadline = Instant::now() + timeout;
+        loop {
+            let left = deadline.saturating_duration_since(Instant::now());
+            let f = self.next_frame(left)?;
+            if f.meta.stamp_ns > stamp_ns {
+                return Ok(f);
+            }
+        }
+    }
+
     /// Drops frames already received, so that the next one is taken after this call.
     pub fn skip_frames(&self) {
         while let Ok(Some(_)) = self.frames.try_recv() {}
@@ -160,6 +176,16 @@ impl Cell {
     pub fn fresh_state(&self, timeout: Duration) -> Result<State, CellError> {
         while let Ok(Some(_)) = self.states.try_recv() {}
         self.state(timeout)
+    }
+
+    /// Starts recording every state message (100 Hz) until the recorder is dropped.
+    pub fn record_states(&self) -> Result<StateRecorder, CellError> {
+        let sub = self
+            .session
+            .declare_subscriber(self.keys.state())
+            .wait()
+            .map_err(zerr)?;
+        Ok(StateRecorder { sub })
     }
 
     /// Events the cell reported since the last call.
@@ -304,5 +330,22 @@ impl Cell {
                 .map(CellError::Refused)
                 .unwrap_or_else(|e| CellError::Protocol(e.to_string()))),
         }
+    }
+}
+
+/// Every state message since it was created, in order.
+pub struct StateRecorder {
+    sub: Subscriber<FifoChannelHandler<Sample>>,
+}
+
+impl StateRecorder {
+    pub fn drain(&self) -> Vec<State> {
+        let mut out = Vec::new();
+        while let Ok(Some(s)) = self.sub.try_recv() {
+            if let Ok(state) = decode(&s.payload().to_bytes()) {
+                out.push(state);
+            }
+        }
+        out
     }
 }

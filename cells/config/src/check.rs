@@ -87,6 +87,7 @@ pub fn check(c: &CellConfig) -> Result<(), Problem> {
         ("limits.angular_speed", l.angular_speed),
         ("limits.linear_accel", l.linear_accel),
         ("limits.angular_accel", l.angular_accel),
+        ("limits.stop_accel", l.stop_accel),
     ] {
         positive(f, v)?;
     }

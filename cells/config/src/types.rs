@@ -118,6 +118,9 @@ pub struct Limits {
     pub linear_accel: f64,
     /// Yaw acceleration limit, rad/s^2.
     pub angular_accel: f64,
+    /// Deceleration of a stop (deadman, a refused twist), m/s^2; the yaw rate stops at 4x this
+    /// in rad/s^2.
+    pub stop_accel: f64,
     /// The arm stops when no twist arrived for this long while moving by twist.
     pub deadman_ms: u64,
 }

@@ -2,9 +2,10 @@
 //! the position servos, through damped-least-squares IK on the MuJoCo Jacobian.
 //!
 //! The controller keeps a reference tool pose and a desired joint vector `q_des` whose own
-//! forward kinematics follows that reference. The servos get `q_des` plus a velocity
-//! feed-forward (`ctrl = q_des + kv/kp * dq_des`, exact for MuJoCo's affine position servo),
-//! so the arm tracks without the lag of a pure position servo.
+//! forward kinematics follows that reference. The servos get `q_des` plus velocity and inertia
+//! feed-forward, `ctrl = q_des + (kv dq_des + M ddq_des) / kp`, which is exact for MuJoCo's
+//! affine position servo: the arm tracks its trajectory as a real arm's model-based joint
+//! controller does, instead of lagging and settling with the servo's slow kp/kv time constant.
 
 use crate::fk::Kinematics;
 use crate::ik::{Joints, dls, rotation_error};
@@ -12,7 +13,10 @@ use crate::kinematics::REST_POSTURE;
 use crate::scene::Scene;
 use cell_config::Workspace;
 use cell_protocol::{ArmMode, ErrorCode, ErrorReply, MoveRequest, Pose, Twist};
-use nalgebra::{Isometry3, UnitQuaternion, Vector3, Vector4, Vector6};
+use nalgebra::{Isometry3, SMatrix, UnitQuaternion, Vector3, Vector4, Vector6};
+
+/// A 7x7 joint-space matrix of the arm (its inertia).
+pub type JointMatrix = SMatrix<f64, 7, 7>;
 
 /// Panda joint velocity limits, rad/s, used at 80%.
 const JOINT_SPEED: [f64; 7] = [2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 2.61];
@@ -29,6 +33,8 @@ pub struct ArmLimits {
     pub angular_speed: f64,
     pub linear_accel: f64,
     pub angular_accel: f64,
+    /// Deceleration of a stop (deadman, refused twist).
+    pub stop_accel: f64,
     pub deadman_s: f64,
     pub workspace: Workspace,
 }
@@ -44,7 +50,12 @@ struct MovePlan {
 #[derive(Debug, Clone)]
 enum Motion {
     Idle,
-    Twist { target: Vector4<f64>, last: f64 },
+    Twist {
+        target: Vector4<f64>,
+        last: f64,
+    },
+    /// Decelerating to a halt at the stop deceleration.
+    Stopping,
     Move(MovePlan),
     Fault(String),
 }
@@ -64,9 +75,11 @@ pub enum ArmEvent {
 pub struct Arm {
     kin: Kinematics,
     limits: ArmLimits,
-    servo_lead: [f64; 7],
+    kp: Joints,
+    kv: Joints,
     rest: Joints,
     q_des: Joints,
+    qd_des: Joints,
     reference: Isometry3<f64>,
     /// Commanded tool velocity in twist mode: vx, vy, vz, wz.
     vel: Vector4<f64>,
@@ -78,20 +91,20 @@ pub struct Arm {
 impl Arm {
     pub fn new(scene: &Scene, limits: ArmLimits) -> Self {
         let m = &scene.model;
-        // kv / kp of each servo: gainprm[0] = kp, biasprm[2] = -kv.
-        let servo_lead = std::array::from_fn(|i| {
-            let a = scene.arm_act[i];
-            -m.actuator_biasprm()[a][2] / m.actuator_gainprm()[a][0]
-        });
+        // Servo gains: gainprm[0] = kp, biasprm[2] = -kv.
+        let kp = Joints::from_fn(|i, _| m.actuator_gainprm()[scene.arm_act[i]][0]);
+        let kv = Joints::from_fn(|i, _| -m.actuator_biasprm()[scene.arm_act[i]][2]);
         let mut kin = Kinematics::new(scene, 0.01);
         let rest = Joints::from(REST_POSTURE);
         let reference = kin.tcp(&rest);
         Self {
             kin,
             limits,
-            servo_lead,
+            kp,
+            kv,
             rest,
             q_des: rest,
+            qd_des: Joints::zeros(),
             reference,
             vel: Vector4::zeros(),
             motion: Motion::Idle,
@@ -116,6 +129,7 @@ impl Arm {
     /// Hold still at `q` (after a reset or a fault).
     pub fn hold(&mut self, q: Joints) {
         self.q_des = q;
+        self.qd_des = Joints::zeros();
         self.reference = self.kin.tcp(&q);
         self.vel = Vector4::zeros();
         if !matches!(self.motion, Motion::Fault(_)) {
@@ -131,7 +145,7 @@ impl Arm {
     pub fn mode(&self) -> ArmMode {
         match self.motion {
             Motion::Idle => ArmMode::Idle,
-            Motion::Twist { .. } => ArmMode::Twist,
+            Motion::Twist { .. } | Motion::Stopping => ArmMode::Twist,
             Motion::Move(_) => ArmMode::Move,
             Motion::Fault(_) => ArmMode::Fault,
         }
@@ -190,7 +204,7 @@ impl Arm {
             None
         };
         if let Some(p) = problem {
-            self.stop(now);
+            self.stop();
             return Err(ErrorReply::new(
                 ErrorCode::BadRequest,
                 format!("twist refused, arm stopping: {p}"),
@@ -208,16 +222,10 @@ impl Arm {
         Ok(())
     }
 
-    /// Decelerate to a stop (as if the twists had stopped coming).
-    pub fn stop(&mut self, now: f64) {
-        if let Motion::Twist { target, last } = &mut self.motion {
-            *target = Vector4::zeros();
-            *last = now;
-        } else if matches!(self.motion, Motion::Move(_)) {
-            self.motion = Motion::Twist {
-                target: Vector4::zeros(),
-                last: now,
-            };
+    /// Decelerate to a stop at the stop deceleration.
+    pub fn stop(&mut self) {
+        if matches!(self.motion, Motion::Twist { .. } | Motion::Move(_)) {
+            self.motion = Motion::Stopping;
         }
     }
 
@@ -285,19 +293,24 @@ impl Arm {
     }
 
     /// One control step: returns the servo targets (ctrl of the seven arm actuators).
+    /// `mass` is the arm's joint-space inertia matrix at the current state.
     pub fn step(
         &mut self,
         now: f64,
         dt: f64,
         actual: &Isometry3<f64>,
         dq_actual: &Joints,
+        mass: &JointMatrix,
         events: &mut Vec<ArmEvent>,
     ) -> [f64; 7] {
         let feedforward = self.advance_reference(now, dt, actual, dq_actual, events);
         let q_old = self.q_des;
         self.track(feedforward, dt, events);
         let qd = (self.q_des - q_old) / dt;
-        std::array::from_fn(|i| self.q_des[i] + self.servo_lead[i] * qd[i])
+        let qdd = (qd - self.qd_des) / dt;
+        self.qd_des = qd;
+        let torque = mass * qdd;
+        std::array::from_fn(|i| self.q_des[i] + (self.kv[i] * qd[i] + torque[i]) / self.kp[i])
     }
 
     /// Moves the reference pose along the current motion; returns its velocity (feed-forward).
@@ -311,16 +324,29 @@ impl Arm {
     ) -> Vector6<f64> {
         match &mut self.motion {
             Motion::Idle | Motion::Fault(_) => Vector6::zeros(),
+            Motion::Stopping => {
+                let (lin, ang) = (self.limits.stop_accel * dt, self.limits.stop_accel * 4.0 * dt);
+                let v = self.vel.xyz();
+                let v = v - v.cap_magnitude(lin);
+                let w = self.vel.w - self.vel.w.clamp(-ang, ang);
+                self.vel = Vector4::new(v.x, v.y, v.z, w);
+                if self.vel == Vector4::zeros() {
+                    self.motion = Motion::Idle;
+                }
+                self.integrate(dt, events)
+            }
             Motion::Twist { target, last } => {
-                if now - *last > self.limits.deadman_s && *target != Vector4::zeros() {
-                    *target = Vector4::zeros();
-                    events.push(ArmEvent::Notice(
-                        ErrorCode::Timeout,
-                        format!(
-                            "deadman: no twist for {:.0} ms, arm stopping",
-                            self.limits.deadman_s * 1e3
-                        ),
-                    ));
+                if now - *last > self.limits.deadman_s {
+                    let moving = self.vel != Vector4::zeros();
+                    self.motion = Motion::Stopping;
+                    if moving {
+                        let ms = self.limits.deadman_s * 1e3;
+                        events.push(ArmEvent::Notice(
+                            ErrorCode::Timeout,
+                            format!("deadman: no twist for {ms:.0} ms, arm stopping"),
+                        ));
+                    }
+                    return self.advance_reference(now, dt, actual, dq_actual, events);
                 }
                 let target = *target;
                 let dv = target - self.vel;
@@ -331,27 +357,7 @@ impl Arm {
                 if target == Vector4::zeros() && self.vel == Vector4::zeros() {
                     self.motion = Motion::Idle;
                 }
-                let p = self.reference.translation.vector + self.vel.xyz() * dt;
-                let clamped = Vector3::from(self.limits.workspace.clamp(p.into()));
-                if clamped != p {
-                    for i in 0..3 {
-                        if clamped[i] != p[i] {
-                            self.vel[i] = 0.0;
-                        }
-                    }
-                    if !self.clipped {
-                        self.clipped = true;
-                        events.push(ArmEvent::Notice(
-                            ErrorCode::OutOfWorkspace,
-                            "twist would leave the workspace: motion held at its edge".into(),
-                        ));
-                    }
-                }
-                self.reference.translation.vector = clamped;
-                self.reference.rotation =
-                    UnitQuaternion::from_axis_angle(&Vector3::z_axis(), self.vel.w * dt)
-                        * self.reference.rotation;
-                Vector6::new(self.vel.x, self.vel.y, self.vel.z, 0.0, 0.0, self.vel.w)
+                self.integrate(dt, events)
             }
             Motion::Move(plan) => {
                 let tau = ((now - plan.t0) / plan.duration.max(1e-9)).clamp(0.0, 1.0);
@@ -361,8 +367,12 @@ impl Arm {
                 let dp = plan.goal.translation.vector - plan.start.translation.vector;
                 let dr = rotation_error(&plan.start.rotation, &plan.goal.rotation);
                 if tau < 1.0 {
-                    return Vector6::new(dp.x, dp.y, dp.z, dr.x, dr.y, dr.z) * rate;
+                    let ff = Vector6::new(dp.x, dp.y, dp.z, dr.x, dr.y, dr.z) * rate;
+                    // Kept so that a stop in mid-move decelerates from the move's speed.
+                    self.vel = Vector4::new(ff[0], ff[1], ff[2], ff[5]);
+                    return ff;
                 }
+                self.vel = Vector4::zeros();
                 let e = (plan.goal.translation.vector - actual.translation.vector).norm();
                 let a = actual.rotation.angle_to(&plan.goal.rotation);
                 let elapsed = now - plan.t0;
@@ -386,6 +396,31 @@ impl Arm {
                 Vector6::zeros()
             }
         }
+    }
+
+    /// Twist and stop modes: moves the reference by the commanded velocity, held inside the
+    /// workspace; returns that velocity as feed-forward.
+    fn integrate(&mut self, dt: f64, events: &mut Vec<ArmEvent>) -> Vector6<f64> {
+        let p = self.reference.translation.vector + self.vel.xyz() * dt;
+        let clamped = Vector3::from(self.limits.workspace.clamp(p.into()));
+        if clamped != p {
+            for i in 0..3 {
+                if clamped[i] != p[i] {
+                    self.vel[i] = 0.0;
+                }
+            }
+            if !self.clipped {
+                self.clipped = true;
+                events.push(ArmEvent::Notice(
+                    ErrorCode::OutOfWorkspace,
+                    "twist would leave the workspace: motion held at its edge".into(),
+                ));
+            }
+        }
+        self.reference.translation.vector = clamped;
+        self.reference.rotation =
+            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), self.vel.w * dt) * self.reference.rotation;
+        Vector6::new(self.vel.x, self.vel.y, self.vel.z, 0.0, 0.0, self.vel.w)
     }
 
     /// Moves `q_des` so that its tool pose follows the reference.

@@ -42,6 +42,9 @@ struct Serve {
     /// Endpoints to connect to (replace cell.yaml's), e.g. a router.
     #[arg(long)]
     connect: Vec<String>,
+    /// Lockstep: how long to wait for the controller after each frame (default: cell.yaml's).
+    #[arg(long)]
+    lockstep_timeout_ms: Option<u64>,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -128,7 +131,9 @@ fn main() -> anyhow::Result<()> {
                 Clock::Realtime => ClockMode::Realtime,
                 Clock::Lockstep => ClockMode::Lockstep,
             };
-            let timeout = cell.sim.as_ref().map_or(100, |s| s.lockstep_timeout_ms);
+            let timeout = s
+                .lockstep_timeout_ms
+                .unwrap_or_else(|| cell.sim.as_ref().map_or(100, |s| s.lockstep_timeout_ms));
             let shutdown = Arc::new(AtomicBool::new(false));
             let flag = shutdown.clone();
             ctrlc::set_handler(move || flag.store(true, Ordering::Relaxed))

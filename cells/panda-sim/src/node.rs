@@ -152,13 +152,19 @@ pub fn run(cell: CellConfig, opts: NodeOptions, shutdown: Arc<AtomicBool>) -> an
 
 impl Node {
     fn run(&mut self, shutdown: &AtomicBool) -> anyhow::Result<()> {
-        let frames = self
-            .session
-            .declare_publisher(self.keys.camera(&self.sim.scene.cell.camera.name))
-            .congestion_control(CongestionControl::Drop)
-            .express(true)
-            .wait()
-            .map_err(|e| anyhow::anyhow!("{e}"))?;
+        // Realtime: a late frame is worth nothing, drop it under congestion. Lockstep: the
+        // controller waits for every frame, so a dropped one would stall both sides.
+        let camera_key = self.keys.camera(&self.sim.scene.cell.camera.name);
+        let frame_publisher = |cc| {
+            self.session
+                .declare_publisher(camera_key.clone())
+                .congestion_control(cc)
+                .express(true)
+                .wait()
+                .map_err(|e| anyhow::anyhow!("{e}"))
+        };
+        let frames_rt = frame_publisher(CongestionControl::Drop)?;
+        let frames_ls = frame_publisher(CongestionControl::Block)?;
         let state = self
             .session
             .declare_publisher(self.keys.state())
@@ -169,11 +175,14 @@ impl Node {
         while !shutdown.load(Ordering::Relaxed) {
             if self.camera {
                 match self.sim.wrist_frame() {
-                    Ok((rgb, meta)) => frames
-                        .put(rgb)
-                        .attachment(encode(&meta))
-                        .wait()
-                        .map_err(|e| anyhow::anyhow!("{e}"))?,
+                    Ok((rgb, meta)) => match self.clock {
+                        ClockMode::Realtime => &frames_rt,
+                        ClockMode::Lockstep => &frames_ls,
+                    }
+                    .put(rgb)
+                    .attachment(encode(&meta))
+                    .wait()
+                    .map_err(|e| anyhow::anyhow!("{e}"))?,
                     Err(e) => self.event(
                         Level::Error,
                         ErrorCode::Internal,
@@ -256,7 +265,11 @@ impl Node {
             code,
             message,
         };
-        let _ = self.session.put(self.keys.events(), encode(&e)).wait();
+        let _ = self
+            .session
+            .put(self.keys.events(), encode(&e))
+            .congestion_control(CongestionControl::Block)
+            .wait();
     }
 
     fn on_event(&mut self, e: SimEvent) {
@@ -267,6 +280,7 @@ impl Node {
                         &q,
                         &MoveDone {
                             v: VERSION,
+                            stamp_ns: self.sim.stamp_ns(),
                             pose,
                             duration_s,
                         },
@@ -286,6 +300,7 @@ impl Node {
                         &q,
                         &GripperDone {
                             v: VERSION,
+                            stamp_ns: self.sim.stamp_ns(),
                             width: out.width,
                             holding: out.holding,
                         },

@@ -1,7 +1,7 @@
 //! The simulated cell without any I/O: physics, the arm and gripper controllers, resets,
 //! object placement and ground truth. The zenoh node (node.rs) drives it.
 
-use crate::arm::{Arm, ArmEvent, ArmLimits};
+use crate::arm::{Arm, ArmEvent, ArmLimits, JointMatrix};
 use crate::camera::{self, Renderers};
 use crate::fk::frame;
 use crate::gripper::{Gripper, GripperOutcome};
@@ -39,6 +39,7 @@ pub struct Sim {
     contact_armed: bool,
     parked: Vec<bool>,
     frame_seq: u64,
+    mass_buf: Vec<f64>,
 }
 
 impl Sim {
@@ -50,6 +51,7 @@ impl Sim {
             angular_speed: l.angular_speed,
             linear_accel: l.linear_accel,
             angular_accel: l.angular_accel,
+            stop_accel: l.stop_accel,
             deadman_s: l.deadman_ms as f64 / 1e3,
             workspace: cell.workspace,
         };
@@ -72,6 +74,7 @@ impl Sim {
             contact_armed: true,
             parked: vec![false; n],
             frame_seq: 0,
+            mass_buf: Vec::new(),
             scene,
         };
         sim.reset(None)
@@ -243,8 +246,7 @@ impl Sim {
 
     /// Decelerate to a stop (a bad twist, or a move given up).
     pub fn stop(&mut self) {
-        let now = self.time();
-        self.arm.stop(now);
+        self.arm.stop();
     }
 
     pub fn arm_busy(&self) -> bool {
@@ -280,6 +282,17 @@ impl Sim {
         Joints::from_fn(|i, _| qvel[self.scene.arm_dof[i]])
     }
 
+    /// The arm's 7x7 block of the joint-space inertia matrix (from the last step).
+    fn arm_mass(&mut self) -> JointMatrix {
+        let nv = self.scene.model.ffi().nv as usize;
+        self.mass_buf.resize(nv * nv, 0.0);
+        self.data
+            .full_m(&mut self.mass_buf)
+            .expect("buffer sized nv x nv");
+        let d = self.scene.arm_dof;
+        JointMatrix::from_fn(|r, c| self.mass_buf[d[r] * nv + d[c]])
+    }
+
     pub fn gripper_width(&self) -> f64 {
         self.scene.finger_qpos.iter().map(|&a| self.data.qpos()[a]).sum()
     }
@@ -293,8 +306,9 @@ impl Sim {
     pub fn step(&mut self, events: &mut Vec<SimEvent>) {
         let now = self.time();
         let (tcp, dq) = (self.tcp(), self.arm_dq());
+        let mass = self.arm_mass();
         let mut arm_events = Vec::new();
-        let ctrl = self.arm.step(now, self.dt, &tcp, &dq, &mut arm_events);
+        let ctrl = self.arm.step(now, self.dt, &tcp, &dq, &mass, &mut arm_events);
         events.extend(arm_events.into_iter().map(SimEvent::Arm));
         let width = self.gripper_width();
         let speed: f64 = self.scene.finger_dof.iter().map(|&d| self.data.qvel()[d]).sum();

@@ -111,6 +111,8 @@ pub struct MoveRequest {
 #[serde(deny_unknown_fields)]
 pub struct MoveDone {
     pub v: u32,
+    /// The cell's time when the target was reached.
+    pub stamp_ns: u64,
     /// The pose reached.
     pub pose: Pose,
     pub duration_s: f64,
@@ -142,6 +144,7 @@ pub struct GripperRequest {
 #[serde(deny_unknown_fields)]
 pub struct GripperDone {
     pub v: u32,
+    pub stamp_ns: u64,
     pub width: f64,
     /// The fingers stopped on something before closing.
     pub holding: bool,

@@ -54,6 +54,7 @@ enum Command {
         out: PathBuf,
     },
     /// Move the tool, pointing straight down, to x y z (m, base frame).
+    #[command(allow_negative_numbers = true)]
     Move {
         x: f64,
         y: f64,

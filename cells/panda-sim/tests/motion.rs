@@ -1,0 +1,142 @@
+//! Cartesian twists move the tool as commanded, and the deadman stops it.
+
+mod common;
+
+use cell_protocol::{Pose, Twist};
+use common::{Sim, T, tick};
+
+fn dist(a: &Pose, b: &Pose) -> [f64; 3] {
+    let (a, b) = (a.xyz(), b.xyz());
+    [b[0] - a[0], b[1] - a[1], b[2] - a[2]]
+}
+
+#[test]
+fn a_5cm_per_s_twist_for_1s_moves_5cm_with_orientation_held() {
+    let sim = Sim::start("lockstep");
+    let c = sim.client();
+    c.sim_reset(Some(3), T).unwrap();
+    for (vx, vy, vz) in [(0.05, 0.0, 0.0), (0.0, -0.05, 0.0), (0.0, 0.0, -0.05)] {
+        tick(&c);
+        let start = c.next_frame(T).unwrap().meta;
+        let frames = (sim.cell.camera.rate_hz) as usize; // one second of frames
+        for _ in 0..frames {
+            c.twist(&Twist::new(vx, vy, vz, 0.0)).unwrap();
+            c.next_frame(T).unwrap();
+        }
+        c.twist(&Twist::zero()).unwrap();
+        for _ in 0..10 {
+            c.next_frame(T).unwrap();
+            tick(&c);
+        }
+        let end = c.next_frame(T).unwrap().meta;
+        let d = dist(&start.ee_pose, &end.ee_pose);
+        let along = d[0] * vx / 0.05 + d[1] * vy / 0.05 + d[2] * vz / 0.05;
+        let across = (d.iter().map(|v| v * v).sum::<f64>() - along * along)
+            .max(0.0)
+            .sqrt();
+        let turn = start
+            .ee_pose
+            .isometry()
+            .rotation
+            .angle_to(&end.ee_pose.isometry().rotation);
+        println!(
+            "twist ({vx}, {vy}, {vz}): moved {:.2} mm along, {:.2} mm across, turned {:.3} deg",
+            along * 1e3,
+            across * 1e3,
+            turn.to_degrees()
+        );
+        assert!(
+            (along - 0.05).abs() <= 0.005,
+            "moved {:.2} mm instead of 50 mm",
+            along * 1e3
+        );
+        assert!(across <= 0.002, "drifted {:.2} mm sideways", across * 1e3);
+        assert!(
+            turn < 0.005,
+            "orientation changed by {:.3} deg",
+            turn.to_degrees()
+        );
+    }
+}
+
+#[test]
+fn yaw_rate_turns_the_tool_about_the_vertical() {
+    let sim = Sim::start("lockstep");
+    let c = sim.client();
+    c.sim_reset(None, T).unwrap();
+    tick(&c);
+    let start = c.next_frame(T).unwrap().meta.ee_pose;
+    for _ in 0..30 {
+        c.twist(&Twist::new(0.0, 0.0, 0.0, 0.5)).unwrap();
+        c.next_frame(T).unwrap();
+    }
+    c.twist(&Twist::zero()).unwrap();
+    for _ in 0..10 {
+        c.next_frame(T).unwrap();
+        tick(&c);
+    }
+    let end = c.next_frame(T).unwrap().meta.ee_pose;
+    let turned = (end.yaw() - start.yaw()).to_degrees();
+    let moved = dist(&start, &end).iter().map(|v| v * v).sum::<f64>().sqrt();
+    println!(
+        "turned {turned:.2} deg, moved {:.2} mm, tilt {:.3} deg",
+        moved * 1e3,
+        end.tilt().to_degrees()
+    );
+    assert!(
+        (turned - 0.5f64.to_degrees()).abs() < 2.0,
+        "turned {turned:.2} deg instead of 28.6"
+    );
+    assert!(moved < 0.002 && end.tilt() < 0.005);
+}
+
+#[test]
+fn deadman_stops_the_arm_within_150ms_of_the_last_twist() {
+    let sim = Sim::start("lockstep");
+    let c = sim.client();
+    let reset = c.sim_reset(None, T).unwrap();
+    let states = c.record_states().unwrap();
+    let mut frame = c.next_frame_after(reset.stamp_ns, T).unwrap();
+    let mut last_twist_ns = 0;
+    for _ in 0..15 {
+        last_twist_ns = frame.meta.stamp_ns;
+        c.twist(&Twist::new(0.05, 0.0, 0.0, 0.0)).unwrap();
+        frame = c.next_frame_after(last_twist_ns, T).unwrap();
+    }
+    // No more twists: only no-op commands, so that lockstep keeps advancing.
+    for _ in 0..15 {
+        tick(&c);
+        frame = c.next_frame_after(frame.meta.stamp_ns, T).unwrap();
+    }
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    let log = states.drain();
+    let after: Vec<_> = log.iter().filter(|s| s.stamp_ns > last_twist_ns).collect();
+    assert!(after.len() > 20, "too few state messages: {}", after.len());
+    let speed = |a: &cell_protocol::State, b: &cell_protocol::State| {
+        let d = dist(&a.ee_pose, &b.ee_pose);
+        (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt() / ((b.stamp_ns - a.stamp_ns) as f64 * 1e-9)
+    };
+    let speeds: Vec<(u64, f64)> = after
+        .windows(2)
+        .map(|w| (w[0].stamp_ns, speed(w[0], w[1])))
+        .collect();
+    let first_still = (0..speeds.len())
+        .find(|&i| speeds[i..].iter().all(|&(_, v)| v < 0.002))
+        .expect("the arm stopped");
+    let still_at = speeds[first_still].0;
+    let stop_ms = (still_at - last_twist_ns) as f64 * 1e-6;
+    let moving_at_80ms = speeds
+        .iter()
+        .find(|(t, _)| *t >= last_twist_ns + 80_000_000)
+        .unwrap()
+        .1;
+    println!(
+        "stopped {stop_ms:.0} ms after the last twist (speed at 80 ms: {:.1} mm/s)",
+        moving_at_80ms * 1e3
+    );
+    assert!(
+        stop_ms <= 150.0,
+        "still moving {stop_ms:.0} ms after the last twist"
+    );
+    assert!(moving_at_80ms > 0.045, "the arm stopped before the deadman time");
+}
