@@ -78,7 +78,7 @@
       <geom type="box" pos="0 -0.088 0.028" size="0.09 0.002 0.022" material="bin_grey"/>
     </body>
 
-    <camera name="overview" pos="1.45 -0.85 0.9" xyaxes="0.6220 0.7830 0 -0.4136 0.3285 0.8491" fovy="45"/>
+    <camera name="overview" pos="1.55 -1.05 1.2" xyaxes="0.6432 0.7657 0 -0.3851 0.3235 0.8643" fovy="45"/>
     <camera name="top" pos="0.35 0 1.9" xyaxes="0 -1 0 1 0 0" fovy="45"/>
   </worldbody>
 </mujoco>

@@ -1,11 +1,44 @@
-//! `cargo xtask bench <which>`.
+//! `cargo xtask bench <which>`: benchmarks that print ratios against references measured in
+//! the same run. docs/benchmarks.md records the figures and the machine.
+
+use crate::demo::start_sim;
+use crate::util::{cargo, sh};
 use std::path::Path;
+use std::process::Command;
 
 #[derive(Clone, Copy, clap::ValueEnum)]
 pub enum Which {
+    /// The simulated cell: physics, rendering, lockstep over zenoh.
     Sim,
 }
 
-pub fn run(_root: &Path, _which: Which) -> anyhow::Result<()> {
-    anyhow::bail!("bench: not written yet")
+pub fn run(root: &Path, which: Which, seconds: f64) -> anyhow::Result<()> {
+    match which {
+        Which::Sim => sim(root, seconds),
+    }
+}
+
+fn sim(root: &Path, seconds: f64) -> anyhow::Result<()> {
+    cargo(&[
+        "build",
+        "--release",
+        "--quiet",
+        "-p",
+        "panda-sim",
+        "-p",
+        "cell-client",
+    ])?;
+    let secs = seconds.to_string();
+    // In-process: physics alone, physics + rendering, and what each rendering feature costs.
+    sh(Command::new(root.join("target/release/panda-sim")).args(["bench", "--seconds", &secs]))?;
+    // Over zenoh, as a controller sees it: a lockstep cell driven as fast as it goes.
+    let (_sim, endpoint) = start_sim(root, "lockstep")?;
+    println!("\nlockstep over zenoh (a controller answering every frame with a zero twist):");
+    sh(Command::new(root.join("target/release/cellctl")).args([
+        "--connect",
+        &endpoint,
+        "pace",
+        "--seconds",
+        &secs,
+    ]))
 }

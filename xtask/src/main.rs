@@ -34,6 +34,9 @@ enum Command {
     Bench {
         /// Which benchmark: `sim`.
         which: bench::Which,
+        /// Simulated seconds per measurement.
+        #[arg(long, default_value_t = 10.0)]
+        seconds: f64,
     },
 }
 
@@ -44,15 +47,15 @@ fn main() -> anyhow::Result<()> {
         Command::Setup => setup::run(&root),
         Command::Demo { out } => {
             setup::run(&root)?;
-            demo::run(&root, &out)
+            demo::run_demo(&root, &out)
         }
         Command::Test { args } => {
             setup::run(&root)?;
             test(&args)
         }
-        Command::Bench { which } => {
+        Command::Bench { which, seconds } => {
             setup::run(&root)?;
-            bench::run(&root, which)
+            bench::run(&root, which, seconds)
         }
     }
 }

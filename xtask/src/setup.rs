@@ -4,7 +4,7 @@
 //! - the wasm32-wasip2 rustup target (plugins)
 //! - a Python venv in .venv with the interop tools of xtask/requirements.txt
 
-use crate::util::{locked_version, output, run as sh};
+use crate::util::{locked_version, output, sh};
 use anyhow::{Context, bail};
 use std::fs;
 use std::path::Path;

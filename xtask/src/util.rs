@@ -12,7 +12,7 @@ pub fn workspace_root() -> PathBuf {
 }
 
 /// Runs a command, inheriting stdio; fails with the command line when it fails.
-pub fn run(cmd: &mut Command) -> anyhow::Result<()> {
+pub fn sh(cmd: &mut Command) -> anyhow::Result<()> {
     let shown = format!("{cmd:?}");
     let status = cmd.status().with_context(|| format!("could not start {shown}"))?;
     if !status.success() {
@@ -37,7 +37,7 @@ pub fn output(cmd: &mut Command) -> anyhow::Result<String> {
 
 pub fn cargo(args: &[&str]) -> anyhow::Result<()> {
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
-    run(Command::new(cargo).args(args))
+    sh(Command::new(cargo).args(args))
 }
 
 /// The version of a package as Cargo.lock pins it, e.g. `7.0.0+mj-3.17.0` for `mujoco-rs`.

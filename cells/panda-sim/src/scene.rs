@@ -72,8 +72,13 @@ impl Scene {
                 cell.source.display()
             )
         })?;
-        let model = MjModel::from_xml(&sim.scene)
-            .map_err(|e| anyhow::anyhow!("{}: MuJoCo cannot load the scene: {e}", sim.scene.display()))?;
+        let model = MjModel::from_xml(&sim.scene).map_err(|e| {
+            anyhow::anyhow!(
+                "{}: sim.scene: MuJoCo cannot load {}: {e}",
+                cell.source.display(),
+                sim.scene.display()
+            )
+        })?;
         let m = &model;
         type O = MjtObjBase;
 

@@ -31,3 +31,30 @@ pub fn decode<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, ProtocolError> {
 pub fn encode<T: Serialize>(message: &T) -> Vec<u8> {
     serde_json::to_vec(message).expect("protocol messages always serialise")
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{MoveRequest, Twist};
+
+    #[test]
+    fn checks_the_version_before_the_fields() {
+        assert!(matches!(
+            decode::<Twist>(b"{\"vx\":1}"),
+            Err(ProtocolError::NoVersion)
+        ));
+        assert!(matches!(
+            decode::<Twist>(b"{\"v\":9,\"nonsense\":1}"),
+            Err(ProtocolError::UnknownVersion(9))
+        ));
+        assert!(matches!(decode::<Twist>(b"[1,2"), Err(ProtocolError::Json(_))));
+        let e = decode::<MoveRequest>(br#"{"v":1,"pose":[0,0,0,1,0,0,0],"speeed":1}"#).unwrap_err();
+        assert!(e.to_string().contains("speeed"), "{e}");
+    }
+
+    #[test]
+    fn round_trips() {
+        let t = Twist::new(0.1, -0.2, 0.0, 0.5);
+        assert_eq!(decode::<Twist>(&encode(&t)).unwrap(), t);
+    }
+}

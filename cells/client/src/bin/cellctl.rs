@@ -96,6 +96,12 @@ enum Command {
         #[arg(long, default_value = "runs/demo")]
         out: PathBuf,
     },
+    /// Act as a minimal controller for a while (a zero twist per frame) and report the frame
+    /// rate and simulated time per wall second; with a lockstep cell this is its top speed.
+    Pace {
+        #[arg(long, default_value_t = 10.0)]
+        seconds: f64,
+    },
     /// Run a zenoh router that host and cell connect to as clients.
     Router {
         #[arg(long)]
@@ -183,6 +189,7 @@ fn main() -> anyhow::Result<()> {
             println!("{}", out.display());
         }
         Command::LookAt { block, out } => look_at(&c, &cell, &block, &out)?,
+        Command::Pace { seconds } => pace(&c, seconds)?,
         Command::Router { .. } => unreachable!(),
     }
     Ok(())
@@ -228,6 +235,26 @@ fn look_at(c: &Cell, cell: &CellConfig, block: &str, out: &std::path::Path) -> a
     );
     println!("wrist frame:     {}", wrist.display());
     println!("overview render: {}", overview.display());
+    Ok(())
+}
+
+fn pace(c: &Cell, seconds: f64) -> anyhow::Result<()> {
+    let first = c.next_frame(T)?;
+    let start = std::time::Instant::now();
+    let mut last = first.meta.clone();
+    let mut frames = 0u64;
+    while start.elapsed().as_secs_f64() < seconds {
+        c.twist(&cell_protocol::Twist::zero())?;
+        last = c.next_frame_after(last.stamp_ns, T)?.meta;
+        frames += 1;
+    }
+    let wall = start.elapsed().as_secs_f64();
+    let sim = (last.stamp_ns - first.meta.stamp_ns) as f64 * 1e-9;
+    println!(
+        "{frames} frames in {wall:.1} s wall: {:.1} frames/s, {:.2} s simulated per wall second",
+        frames as f64 / wall,
+        sim / wall
+    );
     Ok(())
 }
 

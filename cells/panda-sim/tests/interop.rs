@@ -1,0 +1,31 @@
+//! A client in another language: the Python eclipse-zenoh package (from the setup venv)
+//! receives a frame, decodes it, sends twists and sees the robot state change.
+
+mod common;
+
+use common::{Sim, endpoint};
+use std::path::PathBuf;
+use std::process::Command;
+
+#[test]
+fn python_zenoh_client_reads_frames_and_drives_the_arm() {
+    let python = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../.venv/bin/python");
+    assert!(
+        python.exists(),
+        "{} missing: run `cargo xtask setup`",
+        python.display()
+    );
+    let sim = Sim::start("realtime");
+    let out = Command::new(&python)
+        .arg(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/python/interop.py"))
+        .args(["--connect", &endpoint(sim.port), "--cell", &sim.cell.id])
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    println!("{stdout}{}", String::from_utf8_lossy(&out.stderr));
+    assert!(out.status.success(), "the Python client failed");
+    let report: serde_json::Value = serde_json::from_str(stdout.lines().last().unwrap()).unwrap();
+    assert_eq!(report["frame"], serde_json::json!([640, 480]));
+    assert_eq!(report["objects"], 10);
+    assert!(report["moved_x_m"].as_f64().unwrap() > 0.02);
+}

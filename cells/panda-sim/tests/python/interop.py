@@ -1,0 +1,78 @@
+"""A cell client in Python, with nothing but eclipse-zenoh and the cell protocol document.
+
+Receives a wrist frame, decodes it, sends twists, and checks that the robot state changes.
+Prints one JSON line with what it saw; exits non-zero on any failure.
+
+    python interop.py --connect tcp/127.0.0.1:7447 --cell panda-blocks
+"""
+
+import argparse
+import json
+import sys
+import time
+
+import zenoh
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--connect", required=True)
+    ap.add_argument("--cell", required=True)
+    args = ap.parse_args()
+    prefix = f"cell/{args.cell}"
+
+    conf = zenoh.Config()
+    conf.insert_json5("mode", '"peer"')
+    conf.insert_json5("connect/endpoints", json.dumps([args.connect]))
+    conf.insert_json5("scouting/multicast/enabled", "false")
+    session = zenoh.open(conf)
+    frames = session.declare_subscriber(f"{prefix}/camera/wrist")
+    states = session.declare_subscriber(f"{prefix}/state")
+
+    def recv(sub, timeout):
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            sample = sub.try_recv()
+            if sample is not None:
+                return sample
+            time.sleep(0.002)
+        raise TimeoutError(f"nothing on {sub.key_expr} within {timeout} s")
+
+    def latest_state():
+        sample = recv(states, 5.0)
+        while (newer := states.try_recv()) is not None:
+            sample = newer
+        return json.loads(sample.payload.to_bytes())
+
+    # A frame: raw RGB8 with a JSON attachment.
+    sample = recv(frames, 10.0)
+    meta = json.loads(sample.attachment.to_bytes())
+    pixels = sample.payload.to_bytes()
+    assert meta["v"] == 1 and meta["encoding"] == "rgb8", meta
+    assert len(pixels) == meta["width"] * meta["height"] * 3, (len(pixels), meta)
+    centre = (meta["height"] // 2 * meta["width"] + meta["width"] // 2) * 3
+    rgb = list(pixels[centre:centre + 3])
+
+    # Ground truth through a query, as the sim/ keys offer it.
+    truth = json.loads(next(iter(session.get(f"{prefix}/sim/truth", payload=json.dumps({"v": 1}),
+                                             timeout=5.0))).ok.payload.to_bytes())
+
+    # Twists at 30 Hz for one second move the tool along +x.
+    before = latest_state()
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < 1.0:
+        session.put(f"{prefix}/cmd/twist", json.dumps({"v": 1, "vx": 0.04, "vy": 0.0, "vz": 0.0, "wz": 0.0}))
+        time.sleep(1 / 30)
+    session.put(f"{prefix}/cmd/twist", json.dumps({"v": 1, "vx": 0.0, "vy": 0.0, "vz": 0.0, "wz": 0.0}))
+    time.sleep(0.3)
+    after = latest_state()
+    dx = after["ee_pose"][0] - before["ee_pose"][0]
+    ok = dx > 0.02 and after["stamp_ns"] > before["stamp_ns"]
+    print(json.dumps({"frame": [meta["width"], meta["height"]], "seq": meta["seq"], "centre_rgb": rgb,
+                      "objects": len(truth["objects"]), "moved_x_m": dx, "mode": after["mode"], "ok": ok}))
+    session.close()
+    return 0 if ok else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
