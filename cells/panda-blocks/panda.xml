@@ -42,6 +42,10 @@
       <default class="dark">
         <geom material="panda_black"/>
       </default>
+      <!-- trim inside or on the surface of another geom: drawn, never collided -->
+      <default class="trim">
+        <geom material="panda_black" contype="0" conaffinity="0"/>
+      </default>
     </default>
   </default>
 
@@ -58,8 +62,8 @@
                 fullinertia="0.00315 0.00388 0.004285 8.2904e-7 0.00015 8.2299e-6"/>
       <geom type="cylinder" pos="0 0 0.07" size="0.09 0.07"/>
       <geom type="box" pos="-0.09 0 0.05" size="0.07 0.075 0.05"/>
-      <geom type="cylinder" class="dark" pos="0 0 0.141" size="0.075 0.002"/>
-      <geom type="box" class="dark" pos="-0.161 0 0.05" size="0.002 0.04 0.025"/>
+      <geom type="cylinder" class="trim" pos="0 0 0.141" size="0.075 0.002"/>
+      <geom type="box" class="trim" pos="-0.161 0 0.05" size="0.002 0.04 0.025"/>
 
       <body name="link1" gravcomp="1" pos="0 0 0.333">
         <inertial mass="4.970684" pos="0.003875 0.002081 -0.04762"
@@ -73,7 +77,7 @@
                     fullinertia="0.007962 0.02811 0.025995 -0.003925 0.010254 0.000704"/>
           <joint name="joint2" class="j_big" range="-1.7628 1.7628"/>
           <geom type="cylinder" fromto="0 0 -0.066 0 0 0.066" size="0.065"/>
-          <geom type="cylinder" fromto="0 0 -0.0675 0 0 0.0675" size="0.045" class="dark"/>
+          <geom type="cylinder" fromto="0 0 -0.0675 0 0 0.0675" size="0.045" class="trim"/>
           <geom type="capsule" fromto="0 -0.04 0 0 -0.2 0" size="0.06"/>
 
           <body name="link3" gravcomp="1" pos="0 -0.316 0" quat="0.70710678 0.70710678 0 0">
@@ -82,14 +86,14 @@
             <joint name="joint3" class="j_mid" range="-2.8973 2.8973"/>
             <geom type="cylinder" fromto="0 0 -0.12 0 0 -0.03" size="0.06"/>
             <geom type="capsule" fromto="0 0 -0.03 0.07 0 0" size="0.058"/>
-            <geom type="cylinder" fromto="0 0 -0.122 0 0 -0.118" size="0.061" class="dark"/>
+            <geom type="cylinder" fromto="0 0 -0.122 0 0 -0.118" size="0.061" class="trim"/>
 
             <body name="link4" gravcomp="1" pos="0.0825 0 0" quat="0.70710678 0.70710678 0 0">
               <inertial mass="3.587895" pos="-0.05317 0.104419 0.027454"
                         fullinertia="0.025853 0.019552 0.028323 0.007796 -0.001332 0.008641"/>
               <joint name="joint4" class="j_mid" range="-3.0718 -0.0698"/>
               <geom type="cylinder" fromto="0 0 -0.062 0 0 0.062" size="0.058"/>
-              <geom type="cylinder" fromto="0 0 -0.0635 0 0 0.0635" size="0.04" class="dark"/>
+              <geom type="cylinder" fromto="0 0 -0.0635 0 0 0.0635" size="0.04" class="trim"/>
               <geom type="capsule" fromto="0 0.03 0 -0.07 0.1 0" size="0.056"/>
 
               <body name="link5" gravcomp="1" pos="-0.0825 0.384 0" quat="0.70710678 -0.70710678 0 0">
@@ -99,14 +103,14 @@
                 <geom type="cylinder" fromto="0 0 -0.27 0 0 -0.21" size="0.058"/>
                 <geom type="capsule" fromto="0 0.025 -0.21 0 0.025 -0.05" size="0.045"/>
                 <geom type="capsule" fromto="0 -0.01 -0.21 0 -0.01 -0.06" size="0.05"/>
-                <geom type="cylinder" fromto="0 0 -0.272 0 0 -0.268" size="0.059" class="dark"/>
+                <geom type="cylinder" fromto="0 0 -0.272 0 0 -0.268" size="0.059" class="trim"/>
 
                 <body name="link6" gravcomp="1" quat="0.70710678 0.70710678 0 0">
                   <inertial mass="1.666555" pos="0.060149 -0.014117 -0.010517"
                             fullinertia="0.001964 0.004354 0.005433 0.000109 -0.001158 0.000341"/>
                   <joint name="joint6" class="j_small" range="-0.0175 3.7525"/>
                   <geom type="cylinder" fromto="0 0 -0.055 0 0 0.055" size="0.055"/>
-                  <geom type="cylinder" fromto="0 0 -0.0565 0 0 0.0565" size="0.035" class="dark"/>
+                  <geom type="cylinder" fromto="0 0 -0.0565 0 0 0.0565" size="0.035" class="trim"/>
                   <geom type="capsule" fromto="0.01 0 0 0.088 0 0" size="0.05"/>
 
                   <body name="link7" gravcomp="1" pos="0.088 0 0" quat="0.70710678 0.70710678 0 0">
@@ -115,8 +119,8 @@
                     <joint name="joint7" class="j_small" range="-2.8973 2.8973"/>
                     <geom type="cylinder" fromto="0 0 -0.055 0 0 0.075" size="0.05"/>
                     <geom type="cylinder" fromto="0 0 0.075 0 0 0.107" size="0.042" class="dark"/>
-                    <geom type="box" pos="0.045 0.03 0.06" size="0.012 0.012 0.02" class="dark"/>
-                    <geom type="cylinder" pos="0 0 -0.0552" size="0.02 0.0005" material="panda_led"/>
+                    <geom type="box" pos="0.045 0.03 0.06" size="0.012 0.012 0.02" class="trim"/>
+                    <geom type="cylinder" pos="0 0 -0.0552" size="0.02 0.0005" class="trim" material="panda_led"/>
 
                     <body name="hand" gravcomp="1" pos="0 0 0.107" quat="0.92387953 0 0 -0.38268343">
                       <inertial mass="0.73" pos="-0.01 0 0.03" diaginertia="0.001 0.0025 0.0017"/>
@@ -124,7 +128,7 @@
                       <geom type="box" pos="0 0 0.033" size="0.024 0.092 0.021"/>
                       <geom type="cylinder" fromto="0 -0.068 0.012 0 -0.068 0.054" size="0.024"/>
                       <geom type="cylinder" fromto="0 0.068 0.012 0 0.068 0.054" size="0.024"/>
-                      <geom type="box" pos="0 0 0.0555" size="0.018 0.07 0.0015" class="dark"/>
+                      <geom type="box" pos="0 0 0.0555" size="0.018 0.07 0.0015" class="trim"/>
                       <!-- lens of the in-palm camera: just above the camera, so it never shows in its image -->
                       <geom type="cylinder" pos="0 0 0.0565" size="0.006 0.0008" material="panda_lens"
                             contype="0" conaffinity="0"/>

@@ -60,8 +60,10 @@ fn main() -> anyhow::Result<()> {
     }
 }
 
-/// The whole suite. Binaries first: integration tests start them as real processes.
+/// The whole suite: formatting, then the binaries (integration tests start them as real
+/// processes), then every test of the workspace.
 fn test(extra: &[String]) -> anyhow::Result<()> {
+    util::cargo(&["fmt", "--all", "--check"])?;
     util::cargo(&["build", "--workspace", "--bins"])?;
     let mut args: Vec<&str> = vec!["test", "--workspace"];
     if !extra.is_empty() {

@@ -137,107 +137,56 @@ pub fn run(cell: &CellConfig, seconds: f64) -> anyhow::Result<()> {
     );
     println!();
 
-    let n = 40;
-    let base = render_variant(&mut sim, n, |_| {}, false)?;
-    let variants: Vec<(&str, Stats)> = vec![
-        ("as modelled (reference)", base),
+    let n = 60;
+    let q = |m: &mut MjModel| m.vis_mut().quality.clone();
+    let base = q(&mut sim.scene.model.as_ref().clone());
+    let variants: Vec<(String, Stats)> = vec![
         (
-            "no multisampling (offsamples 0)",
-            render_variant(&mut sim, n, |m| m.vis_mut().quality.offsamples = 0, false)?,
+            "as modelled (reference)".into(),
+            render_variant(&mut sim, n, |_| {}, false)?,
         ),
         (
-            "no shadows",
-            render_variant(&mut sim, n, |m| m.light_castshadow_mut().fill(false as _), false)?,
+            "no shadows".into(),
+            render_variant(&mut sim, n, no_shadows, false)?,
         ),
         (
-            "shadow map 1024 instead of 2048",
-            render_variant(&mut sim, n, |m| m.vis_mut().quality.shadowsize = 1024, false)?,
+            format!(
+                "shadow map {} instead of {}",
+                base.shadowsize / 2,
+                base.shadowsize
+            ),
+            render_variant(&mut sim, n, |m| m.vis_mut().quality.shadowsize /= 2, false)?,
         ),
         (
-            "no multisampling, shadow map 1024",
-            render_variant(
-                &mut sim,
-                n,
-                |m| {
-                    m.vis_mut().quality.offsamples = 0;
-                    m.vis_mut().quality.shadowsize = 1024
-                },
-                false,
-            )?,
+            format!(
+                "shadow map {} instead of {}",
+                base.shadowsize * 2,
+                base.shadowsize
+            ),
+            render_variant(&mut sim, n, |m| m.vis_mut().quality.shadowsize *= 2, false)?,
         ),
         (
-            "no multisampling, shadow map 512",
-            render_variant(
-                &mut sim,
-                n,
-                |m| {
-                    m.vis_mut().quality.offsamples = 0;
-                    m.vis_mut().quality.shadowsize = 512
-                },
-                false,
-            )?,
+            "a second shadow-casting light (the fill), for softer shadows".into(),
+            render_variant(&mut sim, n, |m| m.light_castshadow_mut().fill(true as _), false)?,
         ),
         (
-            "no multisampling, no shadows",
-            render_variant(
-                &mut sim,
-                n,
-                |m| {
-                    m.vis_mut().quality.offsamples = 0;
-                    m.light_castshadow_mut().fill(false as _)
-                },
-                false,
-            )?,
+            "4x multisampling".into(),
+            render_variant(&mut sim, n, |m| m.vis_mut().quality.offsamples = 4, false)?,
         ),
         (
-            "no MSAA, shadow 1024, no headlight",
-            render_variant(
-                &mut sim,
-                n,
-                |m| {
-                    m.vis_mut().quality.offsamples = 0;
-                    m.vis_mut().quality.shadowsize = 1024;
-                    m.vis_mut().headlight.active = 0
-                },
-                false,
-            )?,
+            "no headlight".into(),
+            render_variant(&mut sim, n, |m| m.vis_mut().headlight.active = 0, false)?,
         ),
         (
-            "no MSAA, shadow 1024, no fill light",
-            render_variant(
-                &mut sim,
-                n,
-                |m| {
-                    m.vis_mut().quality.offsamples = 0;
-                    m.vis_mut().quality.shadowsize = 1024;
-                    m.light_active_mut()[1] = false as _
-                },
-                false,
-            )?,
-        ),
-        (
-            "no MSAA, shadow 1024, untextured table",
-            render_variant(
-                &mut sim,
-                n,
-                |m| {
-                    m.vis_mut().quality.offsamples = 0;
-                    m.vis_mut().quality.shadowsize = 1024;
-                    untextured_table(m)
-                },
-                false,
-            )?,
-        ),
-        (
-            "untextured table",
+            "untextured table".into(),
             render_variant(&mut sim, n, untextured_table, false)?,
         ),
         (
-            "coarse curved geometry (numslices 12)",
+            "coarse curved geometry (numslices 12)".into(),
             render_variant(&mut sim, n, |m| m.vis_mut().quality.numslices = 12, false)?,
         ),
         (
-            "new GL context every frame",
+            "new GL context every frame".into(),
             render_variant(&mut sim, 8, |_| {}, true)?,
         ),
     ];
@@ -253,6 +202,10 @@ pub fn run(cell: &CellConfig, seconds: f64) -> anyhow::Result<()> {
         );
     }
     Ok(())
+}
+
+fn no_shadows(m: &mut MjModel) {
+    m.light_castshadow_mut().fill(false as _);
 }
 
 fn untextured_table(m: &mut MjModel) {
