@@ -1,5 +1,7 @@
-//! Finds the MuJoCo library `cargo xtask setup` unpacked, and bakes its folder into the rpath
-//! of every binary of this package, so that panda-sim runs without LD_LIBRARY_PATH.
+//! Links the MuJoCo library that `cargo xtask setup` unpacked, and bakes its folder into the
+//! rpath of this package's binaries so that they run without LD_LIBRARY_PATH. mujoco-rs's own
+//! build script is told to stay out of it (DOCS_RS, see .cargo/config.toml), so that a machine
+//! without the library gets this message and not a less helpful one.
 
 use std::path::PathBuf;
 
@@ -14,5 +16,7 @@ fn main() {
         );
     };
     println!("cargo::rerun-if-changed={}", dir.join("libmujoco.so").display());
+    println!("cargo::rustc-link-search=native={}", dir.display());
+    println!("cargo::rustc-link-lib=dylib=mujoco");
     println!("cargo::rustc-link-arg=-Wl,-rpath,{}", dir.display());
 }

@@ -172,7 +172,19 @@ impl Cell {
         decode(&sample.payload().to_bytes()).map_err(|e| CellError::Protocol(e.to_string()))
     }
 
-    /// A state published after this call.
+    /// The first state taken with a stamp after the cell's time `stamp_ns` (as
+    /// [`Cell::next_frame_after`] for frames).
+    pub fn state_after(&self, stamp_ns: u64, timeout: Duration) -> Result<State, CellError> {
+        let deadline = Instant::now() + timeout;
+        loop {
+            let s = self.state(deadline.saturating_duration_since(Instant::now()))?;
+            if s.stamp_ns > stamp_ns {
+                return Ok(s);
+            }
+        }
+    }
+
+    /// A state published after this call (for a cell whose clock runs on its own).
     pub fn fresh_state(&self, timeout: Duration) -> Result<State, CellError> {
         while let Ok(Some(_)) = self.states.try_recv() {}
         self.state(timeout)

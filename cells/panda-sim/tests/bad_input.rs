@@ -154,7 +154,7 @@ fn touching_the_table_stops_the_arm_until_recovered() {
     let e = c.move_to(Pose::from_isometry(&iso), Some(0.25), T).unwrap_err();
     println!("{e}");
     assert_eq!(e.refusal().map(|r| r.code), Some(ErrorCode::Contact), "{e}");
-    let s = c.fresh_state(T).unwrap();
+    let s = c.state_after(common::tick(&c), T).unwrap();
     assert_eq!(s.mode, cell_protocol::ArmMode::Fault);
     assert!(
         s.fault.as_deref().unwrap_or("").contains("table"),

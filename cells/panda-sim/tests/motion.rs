@@ -3,7 +3,7 @@
 mod common;
 
 use cell_protocol::{Pose, Twist};
-use common::{Sim, T, tick};
+use common::{Lockstep, Sim, T};
 
 fn dist(a: &Pose, b: &Pose) -> [f64; 3] {
     let (a, b) = (a.xyz(), b.xyz());
@@ -15,20 +15,18 @@ fn a_5cm_per_s_twist_for_1s_moves_5cm_with_orientation_held() {
     let sim = Sim::start("lockstep");
     let c = sim.client();
     c.sim_reset(Some(3), T).unwrap();
+    let (mut ls, _) = Lockstep::new(&c);
     for (vx, vy, vz) in [(0.05, 0.0, 0.0), (0.0, -0.05, 0.0), (0.0, 0.0, -0.05)] {
-        tick(&c);
-        let start = c.next_frame(T).unwrap().meta;
-        let frames = (sim.cell.camera.rate_hz) as usize; // one second of frames
-        for _ in 0..frames {
-            c.twist(&Twist::new(vx, vy, vz, 0.0)).unwrap();
-            c.next_frame(T).unwrap();
+        let start = ls.idle().meta;
+        // One second of frames with the twist, then a stop and time to come to rest.
+        for _ in 0..sim.cell.camera.rate_hz as usize {
+            ls.twist(Twist::new(vx, vy, vz, 0.0));
         }
-        c.twist(&Twist::zero()).unwrap();
+        ls.twist(Twist::zero());
         for _ in 0..10 {
-            c.next_frame(T).unwrap();
-            tick(&c);
+            ls.idle();
         }
-        let end = c.next_frame(T).unwrap().meta;
+        let end = ls.idle().meta;
         let d = dist(&start.ee_pose, &end.ee_pose);
         let along = d[0] * vx / 0.05 + d[1] * vy / 0.05 + d[2] * vz / 0.05;
         let across = (d.iter().map(|v| v * v).sum::<f64>() - along * along)
@@ -64,18 +62,16 @@ fn yaw_rate_turns_the_tool_about_the_vertical() {
     let sim = Sim::start("lockstep");
     let c = sim.client();
     c.sim_reset(None, T).unwrap();
-    tick(&c);
-    let start = c.next_frame(T).unwrap().meta.ee_pose;
+    let (mut ls, first) = Lockstep::new(&c);
+    let start = first.meta.ee_pose;
     for _ in 0..30 {
-        c.twist(&Twist::new(0.0, 0.0, 0.0, 0.5)).unwrap();
-        c.next_frame(T).unwrap();
+        ls.twist(Twist::new(0.0, 0.0, 0.0, 0.5));
     }
-    c.twist(&Twist::zero()).unwrap();
+    ls.twist(Twist::zero());
     for _ in 0..10 {
-        c.next_frame(T).unwrap();
-        tick(&c);
+        ls.idle();
     }
-    let end = c.next_frame(T).unwrap().meta.ee_pose;
+    let end = ls.idle().meta.ee_pose;
     let turned = (end.yaw() - start.yaw()).to_degrees();
     let moved = dist(&start, &end).iter().map(|v| v * v).sum::<f64>().sqrt();
     println!(
@@ -94,19 +90,17 @@ fn yaw_rate_turns_the_tool_about_the_vertical() {
 fn deadman_stops_the_arm_within_150ms_of_the_last_twist() {
     let sim = Sim::start("lockstep");
     let c = sim.client();
-    let reset = c.sim_reset(None, T).unwrap();
+    c.sim_reset(None, T).unwrap();
     let states = c.record_states().unwrap();
-    let mut frame = c.next_frame_after(reset.stamp_ns, T).unwrap();
+    let (mut ls, mut frame) = Lockstep::new(&c);
     let mut last_twist_ns = 0;
     for _ in 0..15 {
         last_twist_ns = frame.meta.stamp_ns;
-        c.twist(&Twist::new(0.05, 0.0, 0.0, 0.0)).unwrap();
-        frame = c.next_frame_after(last_twist_ns, T).unwrap();
+        frame = ls.twist(Twist::new(0.05, 0.0, 0.0, 0.0));
     }
     // No more twists: only no-op commands, so that lockstep keeps advancing.
     for _ in 0..15 {
-        tick(&c);
-        frame = c.next_frame_after(frame.meta.stamp_ns, T).unwrap();
+        ls.idle();
     }
     std::thread::sleep(std::time::Duration::from_millis(300));
     let log = states.drain();

@@ -27,7 +27,7 @@ fn cell_and_controller_meet_through_a_router() {
         port,
     );
     let c = connect(&sim.cell, ZenohMode::Client, &endpoint(port));
-    let frame = c.next_frame(T).unwrap();
+    let (_, frame) = common::Lockstep::new(&c);
     assert_eq!((frame.meta.width, frame.meta.height), (640, 480));
     let done = c.move_to(Pose::top_down([0.5, 0.05, 0.3], 0.3), None, T).unwrap();
     let [x, y, z] = done.pose.xyz();

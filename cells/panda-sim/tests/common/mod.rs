@@ -112,17 +112,15 @@ pub fn wait_for_line(child: &mut Child, prefix: &str) {
 }
 
 /// In lockstep, any command advances the simulation one frame; this one changes nothing.
-pub fn tick(c: &Cell) {
-    c.sim_clock(
-        ClockRequest {
-            v: VERSION,
-            mode: None,
-            lockstep_timeout_ms: None,
-            camera: None,
-        },
-        T,
-    )
-    .unwrap();
+/// Returns the cell's time when it was taken: what follows is stamped later.
+pub fn tick(c: &Cell) -> u64 {
+    let req = ClockRequest {
+        v: VERSION,
+        mode: None,
+        lockstep_timeout_ms: None,
+        camera: None,
+    };
+    c.sim_clock(req, T).unwrap().sim_time_ns
 }
 
 /// Every block but `keep` parked off the table.
@@ -137,4 +135,42 @@ pub fn park_all_but(cell: &CellConfig, keep: &str) -> Vec<Placement> {
             parked: true,
         })
         .collect()
+}
+
+/// Drives a lockstep cell one frame at a time: each call sends one command and returns the
+/// frame that follows it (paired by the cell's clock, so an older frame is never mistaken for it).
+pub struct Lockstep<'a> {
+    c: &'a Cell,
+    last: u64,
+}
+
+impl<'a> Lockstep<'a> {
+    /// Starts at the frame after the current one.
+    pub fn new(c: &'a Cell) -> (Self, cell_client::Frame) {
+        let f = c.next_frame_after(tick(c), T).unwrap();
+        (
+            Self {
+                c,
+                last: f.meta.stamp_ns,
+            },
+            f,
+        )
+    }
+
+    pub fn twist(&mut self, t: cell_protocol::Twist) -> cell_client::Frame {
+        self.c.twist(&t).unwrap();
+        self.next()
+    }
+
+    /// A frame without a twist (a no-op command), e.g. to let the deadman act.
+    pub fn idle(&mut self) -> cell_client::Frame {
+        tick(self.c);
+        self.next()
+    }
+
+    fn next(&mut self) -> cell_client::Frame {
+        let f = self.c.next_frame_after(self.last, T).unwrap();
+        self.last = f.meta.stamp_ns;
+        f
+    }
 }
