@@ -112,14 +112,6 @@ impl Arm {
         }
     }
 
-    pub fn kinematics(&mut self) -> &mut Kinematics {
-        &mut self.kin
-    }
-
-    pub fn rest(&self) -> Joints {
-        self.rest
-    }
-
     /// Joint angles that put the tool at `pose`, from the rest posture (for resets).
     pub fn solve_from_rest(&mut self, pose: &Isometry3<f64>) -> Option<Joints> {
         let rest = self.rest;

@@ -79,6 +79,17 @@ fn each_block_under_the_hovering_gripper_is_centred_in_the_wrist_image() {
         let truth = c.sim_place(place, T).unwrap();
         let obj = truth.objects.iter().find(|o| o.id == block.id).unwrap();
         let [x, y, _] = obj.pose.xyz();
+        assert!(
+            (x - xy[0]).hypot(y - xy[1]) < 0.001,
+            "{} is at ({x}, {y}), not {xy:?}",
+            block.name
+        );
+        assert!(
+            (obj.yaw_deg - 17.0 * i as f64).abs() < 0.1 || i == 0,
+            "{} turned {}",
+            block.name,
+            obj.yaw_deg
+        );
         let frame = hover_over(&c, &sim, [x, y], 0.0);
         let (centroid, pixels) =
             painted(&frame, paint(&block.id)).unwrap_or_else(|| panic!("{} not seen", block.name));
