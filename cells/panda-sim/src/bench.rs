@@ -121,10 +121,19 @@ pub fn run(cell: &CellConfig, seconds: f64) -> anyhow::Result<()> {
     );
     println!();
 
-    let (physics, _) = run_sim(&mut sim, seconds, false, steps_per_frame)?;
-    let (lockstep, render_ms) = run_sim(&mut sim, seconds, true, steps_per_frame)?;
+    // Medians of three runs: this machine's neighbours make single runs vary by 30%.
+    let mut physics = Vec::new();
+    let mut lockstep = Vec::new();
+    let mut render_ms = Vec::new();
+    for _ in 0..3 {
+        physics.push(run_sim(&mut sim, seconds, false, steps_per_frame)?.0);
+        let (ratio, ms) = run_sim(&mut sim, seconds, true, steps_per_frame)?;
+        lockstep.push(ratio);
+        render_ms.extend(ms);
+    }
+    let (physics, lockstep) = (stats(physics).p50_ms, stats(lockstep).p50_ms);
     let r = stats(render_ms);
-    println!("| measurement | result | goal |");
+    println!("| measurement (median of 3 runs of {seconds} simulated s) | result | goal |");
     println!("|---|---|---|");
     println!("| physics alone (arm + gripper control, contacts) | {physics:.1}x real time | >= 100x |");
     println!(
