@@ -1,8 +1,8 @@
 //! `cargo xtask bench <which>`: benchmarks that print ratios against references measured in
 //! the same run. docs/benchmarks.md records the figures and the machine.
 
-use crate::demo::start_sim;
-use crate::util::{cargo, sh};
+use crate::cell::{build_tools, start_sim};
+use crate::util::sh;
 use std::path::Path;
 use std::process::Command;
 
@@ -19,15 +19,7 @@ pub fn run(root: &Path, which: Which, seconds: f64) -> anyhow::Result<()> {
 }
 
 fn sim(root: &Path, seconds: f64) -> anyhow::Result<()> {
-    cargo(&[
-        "build",
-        "--release",
-        "--quiet",
-        "-p",
-        "panda-sim",
-        "-p",
-        "cell-client",
-    ])?;
+    build_tools()?;
     let secs = seconds.to_string();
     // In-process: physics alone, physics + rendering, and what each rendering feature costs.
     sh(Command::new(root.join("target/release/panda-sim")).args(["bench", "--seconds", &secs]))?;

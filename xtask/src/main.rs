@@ -1,6 +1,7 @@
 //! `cargo xtask <command>`: everything a new machine or a developer needs, in one place.
 
 mod bench;
+mod cell;
 mod demo;
 mod setup;
 mod util;

@@ -2,7 +2,7 @@
 
 mod common;
 
-use cell_protocol::{ClockRequest, GripperAction, Placement, Pose, VERSION};
+use cell_protocol::{ClockRequest, GripperAction, Placement, Pose};
 use common::{Sim, T, park_all_but};
 
 /// The turn of the gripper a demonstrator would choose: close across the narrow side.
@@ -18,16 +18,7 @@ fn each_block_is_held_while_lifted_10cm() {
     let sim = Sim::start("lockstep");
     let c = sim.client();
     // Physics alone: nothing here needs the camera, and it makes the moves run free.
-    c.sim_clock(
-        ClockRequest {
-            v: VERSION,
-            mode: None,
-            lockstep_timeout_ms: None,
-            camera: Some(false),
-        },
-        T,
-    )
-    .unwrap();
+    c.sim_clock(ClockRequest::camera(false), T).unwrap();
     let table = sim.cell.table.height;
     let hover = table + sim.cell.hover_height;
     let mut failures = Vec::new();
@@ -86,16 +77,7 @@ fn each_block_is_held_while_lifted_10cm() {
 fn closing_on_nothing_reports_not_holding() {
     let sim = Sim::start("lockstep");
     let c = sim.client();
-    c.sim_clock(
-        ClockRequest {
-            v: VERSION,
-            mode: None,
-            lockstep_timeout_ms: None,
-            camera: Some(false),
-        },
-        T,
-    )
-    .unwrap();
+    c.sim_clock(ClockRequest::camera(false), T).unwrap();
     c.sim_reset(None, T).unwrap();
     let grip = c.gripper(GripperAction::Close, None, None, T).unwrap();
     assert!(!grip.holding && grip.width < 0.002, "{grip:?}");

@@ -324,6 +324,26 @@ pub struct ClockRequest {
     pub camera: Option<bool>,
 }
 
+impl ClockRequest {
+    /// Changes nothing; returns the clock (in lockstep it still counts as a command).
+    pub fn query() -> Self {
+        Self {
+            v: VERSION,
+            mode: None,
+            lockstep_timeout_ms: None,
+            camera: None,
+        }
+    }
+
+    /// Turns frame rendering and publishing on or off.
+    pub fn camera(on: bool) -> Self {
+        Self {
+            camera: Some(on),
+            ..Self::query()
+        }
+    }
+}
+
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ClockState {

@@ -3,7 +3,7 @@
 
 use cell_client::Cell;
 use cell_config::{CellConfig, ZenohMode};
-use cell_protocol::{ClockRequest, Endpoints, Placement, VERSION};
+use cell_protocol::{ClockRequest, Endpoints, Placement};
 use std::io::{BufRead, BufReader};
 use std::path::PathBuf;
 use std::process::{Child, Command, Stdio};
@@ -114,13 +114,7 @@ pub fn wait_for_line(child: &mut Child, prefix: &str) {
 /// In lockstep, any command advances the simulation one frame; this one changes nothing.
 /// Returns the cell's time when it was taken: what follows is stamped later.
 pub fn tick(c: &Cell) -> u64 {
-    let req = ClockRequest {
-        v: VERSION,
-        mode: None,
-        lockstep_timeout_ms: None,
-        camera: None,
-    };
-    c.sim_clock(req, T).unwrap().sim_time_ns
+    c.sim_clock(ClockRequest::query(), T).unwrap().sim_time_ns
 }
 
 /// Every block but `keep` parked off the table.

@@ -1,0 +1,53 @@
+//! Running the simulated cell from xtask: build its tools, start panda-sim on a free port.
+
+use crate::util::cargo;
+use anyhow::Context;
+use std::io::{BufRead, BufReader};
+use std::path::Path;
+use std::process::{Child, Command, Stdio};
+
+/// A child process killed when dropped, so that a failing command leaves no simulator behind.
+pub struct Killed(pub Child);
+
+impl Drop for Killed {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+/// Release builds of panda-sim and cellctl.
+pub fn build_tools() -> anyhow::Result<()> {
+    cargo(&[
+        "build",
+        "--release",
+        "--quiet",
+        "-p",
+        "panda-sim",
+        "-p",
+        "cell-client",
+    ])
+}
+
+/// Starts panda-sim on a free port; returns it and its endpoint once it is ready.
+pub fn start_sim(root: &Path, clock: &str) -> anyhow::Result<(Killed, String)> {
+    let port = std::net::TcpListener::bind("127.0.0.1:0")?.local_addr()?.port();
+    let endpoint = format!("tcp/127.0.0.1:{port}");
+    let mut child = Command::new(root.join("target/release/panda-sim"))
+        .args(["--clock", clock, "--listen", &endpoint])
+        .stdout(Stdio::piped())
+        .spawn()
+        .context("starting panda-sim")?;
+    let stdout = child.stdout.take().expect("piped");
+    let sim = Killed(child);
+    let mut lines = BufReader::new(stdout).lines();
+    loop {
+        match lines.next() {
+            Some(Ok(line)) if line.starts_with("panda-sim: ready") => break,
+            Some(Ok(_)) => {}
+            _ => anyhow::bail!("panda-sim exited before it was ready"),
+        }
+    }
+    std::thread::spawn(move || lines.for_each(drop));
+    Ok((sim, endpoint))
+}
