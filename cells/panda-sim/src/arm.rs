@@ -86,6 +86,8 @@ pub struct Arm {
     motion: Motion,
     /// Set when the workspace edge already clipped the current twist stream (warn once).
     clipped: bool,
+    /// The tool pose one step ago (to tell whether it is still).
+    last_actual: Option<Isometry3<f64>>,
 }
 
 impl Arm {
@@ -109,6 +111,7 @@ impl Arm {
             vel: Vector4::zeros(),
             motion: Motion::Idle,
             clipped: false,
+            last_actual: None,
         }
     }
 
@@ -291,11 +294,11 @@ impl Arm {
         now: f64,
         dt: f64,
         actual: &Isometry3<f64>,
-        dq_actual: &Joints,
         mass: &JointMatrix,
         events: &mut Vec<ArmEvent>,
     ) -> [f64; 7] {
-        let feedforward = self.advance_reference(now, dt, actual, dq_actual, events);
+        let feedforward = self.advance_reference(now, dt, actual, events);
+        self.last_actual = Some(*actual);
         let q_old = self.q_des;
         self.track(feedforward, dt, events);
         let qd = (self.q_des - q_old) / dt;
@@ -311,7 +314,6 @@ impl Arm {
         now: f64,
         dt: f64,
         actual: &Isometry3<f64>,
-        dq_actual: &Joints,
         events: &mut Vec<ArmEvent>,
     ) -> Vector6<f64> {
         match &mut self.motion {
@@ -338,7 +340,7 @@ impl Arm {
                             format!("deadman: no twist for {ms:.0} ms, arm stopping"),
                         ));
                     }
-                    return self.advance_reference(now, dt, actual, dq_actual, events);
+                    return self.advance_reference(now, dt, actual, events);
                 }
                 let target = *target;
                 let dv = target - self.vel;
@@ -368,7 +370,13 @@ impl Arm {
                 let e = (plan.goal.translation.vector - actual.translation.vector).norm();
                 let a = actual.rotation.angle_to(&plan.goal.rotation);
                 let elapsed = now - plan.t0;
-                if e < 0.001 && a < 0.01 && dq_actual.amax() < 0.02 {
+                // Settled = the tool is still; the joints may keep drifting in the null space.
+                let still = self.last_actual.is_some_and(|prev| {
+                    let v = (actual.translation.vector - prev.translation.vector).norm() / dt;
+                    let w = prev.rotation.angle_to(&actual.rotation) / dt;
+                    v < 0.002 && w < 0.02
+                });
+                if e < 0.001 && a < 0.01 && still {
                     events.push(ArmEvent::MoveDone {
                         pose: Pose::from_isometry(actual),
                         duration_s: elapsed,

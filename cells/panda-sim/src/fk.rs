@@ -89,7 +89,13 @@ impl Kinematics {
                 return Some(q);
             }
             let step = Vector6::new(ep.x, ep.y, ep.z, er.x, er.y, er.z);
-            let pull = (rest - q) * 0.05;
+            // The posture pull leaks into the task through the damping; near the target it
+            // would stop the iteration from converging, so it only shapes the way there.
+            let pull = if ep.norm() > 1e-3 || er.norm() > 1e-2 {
+                (rest - q) * 0.05
+            } else {
+                Joints::zeros()
+            };
             let dq = dls(&j, &step, 0.02, &pull);
             // Limit the step so the linearisation holds, then stay inside the limits.
             let scale = (0.2 / dq.amax()).min(1.0);

@@ -305,10 +305,10 @@ impl Sim {
     /// One physics step with both controllers.
     pub fn step(&mut self, events: &mut Vec<SimEvent>) {
         let now = self.time();
-        let (tcp, dq) = (self.tcp(), self.arm_dq());
+        let tcp = self.tcp();
         let mass = self.arm_mass();
         let mut arm_events = Vec::new();
-        let ctrl = self.arm.step(now, self.dt, &tcp, &dq, &mass, &mut arm_events);
+        let ctrl = self.arm.step(now, self.dt, &tcp, &mass, &mut arm_events);
         events.extend(arm_events.into_iter().map(SimEvent::Arm));
         let width = self.gripper_width();
         let speed: f64 = self.scene.finger_dof.iter().map(|&d| self.data.qvel()[d]).sum();
