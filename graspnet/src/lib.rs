@@ -1,5 +1,15 @@
-//! graspnet: not written yet.
+//! graspnet: a small CNN trained from ONE demonstration frame (Van Molle et al. 2018).
 //!
-//! Issue 3 builds it: sample generation from one 640x480 demonstration frame, the GraspNet CNN
-//! on burn, single / multi / Reptile training, ONNX export checked against tract, and the
-//! paper's evaluation protocol. This crate is an empty placeholder until then.
+//! - [`demo`]: demonstrations on disk (`demo.yaml` + `frame.png`)
+//! - [`frame`]: frames and rotated crops; [`sampler`]: the training and test samples
+//! - [`symmetry`]: rotations under which the object looks the same
+//! - [`model`]: the network; [`train`], [`reptile`]: the recipes
+//! - [`export`]: ONNX with metadata, checked against tract; [`card`]: the model card
+//! - [`eval`]: the paper's evaluation protocol; [`plot`]: curves and activation overlays
+
+pub mod atomic;
+pub mod demo;
+pub mod frame;
+pub mod model;
+pub mod sampler;
+pub mod symmetry;

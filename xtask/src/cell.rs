@@ -1,6 +1,6 @@
 //! Running the simulated cell from xtask: build its tools, start panda-sim on a free port.
 
-use crate::util::cargo;
+use crate::util::{cargo, sh};
 use anyhow::Context;
 use std::io::{BufRead, BufReader};
 use std::path::Path;
@@ -50,4 +50,18 @@ pub fn start_sim(root: &Path, clock: &str) -> anyhow::Result<(Killed, String)> {
     }
     std::thread::spawn(move || lines.for_each(drop));
     Ok((sim, endpoint))
+}
+
+/// Teaches every block of the simulated cell once (lockstep, default layout) into the test
+/// fixtures, with graspnet's `record_demos` example.
+pub fn record_fixtures(root: &Path) -> anyhow::Result<()> {
+    build_tools()?;
+    cargo(&["build", "--quiet", "-p", "graspnet", "--example", "record_demos"])?;
+    let (_sim, endpoint) = start_sim(root, "lockstep")?;
+    let out = root.join("graspnet/tests/fixtures/demos");
+    sh(Command::new(root.join("target/debug/examples/record_demos"))
+        .args(["--connect", &endpoint, "--out"])
+        .arg(&out))?;
+    println!("fixtures: {}", out.display());
+    Ok(())
 }

@@ -31,6 +31,9 @@ enum Command {
         #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
         args: Vec<String>,
     },
+    /// Re-record the demonstration fixtures of the tests (graspnet/tests/fixtures/demos) in the
+    /// simulated cell.
+    Fixtures,
     /// Run benchmarks and print their figures (see docs/benchmarks.md).
     Bench {
         /// Which benchmark: `sim`.
@@ -53,6 +56,10 @@ fn main() -> anyhow::Result<()> {
         Command::Test { args } => {
             setup::run(&root)?;
             test(&args)
+        }
+        Command::Fixtures => {
+            setup::run(&root)?;
+            cell::record_fixtures(&root)
         }
         Command::Bench { which, seconds } => {
             setup::run(&root)?;

@@ -1,0 +1,164 @@
+//! A camera frame as the network sees it, and rotated crops of it.
+//!
+//! Crop geometry: crop pixel (i, j) of a crop at `(cu, cv)` turned `angle` degrees samples the
+//! frame at `(cu, cv) + R(angle) * (j - CROP_CENTRE, i - CROP_CENTRE)`, where R turns
+//! counter-clockwise as the image is seen (u right, v down). So a crop at angle a shows the
+//! frame's content turned clockwise by a: an object turned a degrees counter-clockwise in the
+//! frame appears upright in the crop at angle a. CROP_CENTRE is the centre of the network's
+//! receptive field in the crop (see model.rs), so the crop's sample point is exactly what a map
+//! cell of the full-frame activation map is centred on.
+//!
+//! Sampling is bilinear. Outside the frame the image is mirrored (reflect, edge pixel not
+//! repeated): a crop near the border sees mirrored table, not a flat colour the network could
+//! learn as "negative". Positives (centre crops) never reach the border.
+
+use crate::model::{CROP, CROP_CENTRE};
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Frame {
+    pub width: usize,
+    pub height: usize,
+    /// Planar RGB in [0, 1]: all of R, then G, then B.
+    pub data: Vec<f32>,
+}
+
+impl Frame {
+    pub fn from_rgb8(img: &image::RgbImage) -> Self {
+        let (w, h) = (img.width() as usize, img.height() as usize);
+        let mut data = vec![0.0; 3 * w * h];
+        for (i, p) in img.pixels().enumerate() {
+            for c in 0..3 {
+                data[c * w * h + i] = p[c] as f32 / 255.0;
+            }
+        }
+        Self {
+            width: w,
+            height: h,
+            data,
+        }
+    }
+
+    pub fn to_rgb8(&self) -> image::RgbImage {
+        let n = self.width * self.height;
+        image::RgbImage::from_fn(self.width as u32, self.height as u32, |x, y| {
+            let i = y as usize * self.width + x as usize;
+            image::Rgb(std::array::from_fn(|c| {
+                (self.data[c * n + i].clamp(0.0, 1.0) * 255.0).round() as u8
+            }))
+        })
+    }
+
+    /// The centre of the frame in pixel coordinates (pixel (0, 0) is the centre of the top-left
+    /// pixel): where the demonstrated grasp point is.
+    pub fn centre(&self) -> (f32, f32) {
+        ((self.width as f32 - 1.0) / 2.0, (self.height as f32 - 1.0) / 2.0)
+    }
+}
+
+/// Mirror index into [0, n): ... 2 1 0 | 0 1 2 ... n-1 | n-1 n-2 ...
+#[inline]
+fn reflect(i: i64, n: i64) -> usize {
+    let period = 2 * n;
+    let m = i.rem_euclid(period);
+    (if m >= n { period - 1 - m } else { m }) as usize
+}
+
+/// Writes the `CROP`x`CROP` crop at `(cu, cv)` turned `angle_deg` into `out` (planar RGB).
+pub fn crop_into(frame: &Frame, cu: f32, cv: f32, angle_deg: f32, out: &mut [f32]) {
+    let (w, h) = (frame.width as i64, frame.height as i64);
+    let plane = frame.width * frame.height;
+    let (s, c) = angle_deg.to_radians().sin_cos();
+    let n = CROP * CROP;
+    for i in 0..CROP {
+        let dy = i as f32 - CROP_CENTRE;
+        for j in 0..CROP {
+            let dx = j as f32 - CROP_CENTRE;
+            // counter-clockwise as seen with v pointing down
+            let u = cu + c * dx + s * dy;
+            let v = cv - s * dx + c * dy;
+            let (u0, v0) = (u.floor(), v.floor());
+            let (fu, fv) = (u - u0, v - v0);
+            let (u0, v0) = (u0 as i64, v0 as i64);
+            let (x0, x1) = (reflect(u0, w), reflect(u0 + 1, w));
+            let (y0, y1) = (reflect(v0, h), reflect(v0 + 1, h));
+            let (a, b) = (y0 * frame.width, y1 * frame.width);
+            let k = i * CROP + j;
+            for ch in 0..3 {
+                let p = &frame.data[ch * plane..(ch + 1) * plane];
+                let top = p[a + x0] + (p[a + x1] - p[a + x0]) * fu;
+                let bottom = p[b + x0] + (p[b + x1] - p[b + x0]) * fu;
+                out[ch * n + k] = top + (bottom - top) * fv;
+            }
+        }
+    }
+}
+
+/// Brightness and contrast as the paper perturbs every sample: contrast scales the deviation
+/// from the crop's mean, brightness scales the result; clamped to [0, 1].
+pub fn brightness_contrast(pixels: &mut [f32], brightness: f32, contrast: f32) {
+    let mean = pixels.iter().sum::<f32>() / pixels.len() as f32;
+    for p in pixels {
+        *p = (((*p - mean) * contrast + mean) * brightness).clamp(0.0, 1.0);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn gradient_frame() -> Frame {
+        let (w, h) = (200, 150);
+        let mut data = vec![0.0; 3 * w * h];
+        for y in 0..h {
+            for x in 0..w {
+                data[y * w + x] = x as f32 / w as f32;
+                data[w * h + y * w + x] = y as f32 / h as f32;
+            }
+        }
+        Frame {
+            width: w,
+            height: h,
+            data,
+        }
+    }
+
+    #[test]
+    fn unrotated_crop_is_a_window_of_the_frame() {
+        let f = gradient_frame();
+        let mut out = vec![0.0; 3 * CROP * CROP];
+        crop_into(&f, 100.0, 75.0, 0.0, &mut out);
+        // crop pixel (CROP_CENTRE, CROP_CENTRE) is frame pixel (100, 75)
+        let k = CROP_CENTRE as usize * CROP + CROP_CENTRE as usize;
+        assert!((out[k] - 100.0 / 200.0).abs() < 1e-6);
+        assert!((out[CROP * CROP + k] - 75.0 / 150.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn a_quarter_turn_counter_clockwise() {
+        let f = gradient_frame();
+        let mut out = vec![0.0; 3 * CROP * CROP];
+        crop_into(&f, 100.0, 75.0, 90.0, &mut out);
+        // one pixel right of the crop centre samples one pixel *up* in the frame
+        let k = CROP_CENTRE as usize * CROP + CROP_CENTRE as usize + 1;
+        assert!((out[CROP * CROP + k] - 74.0 / 150.0).abs() < 1e-5);
+        assert!((out[k] - 100.0 / 200.0).abs() < 1e-5);
+    }
+
+    #[test]
+    fn border_is_mirrored() {
+        assert_eq!(reflect(-1, 5), 0);
+        assert_eq!(reflect(-2, 5), 1);
+        assert_eq!(reflect(5, 5), 4);
+        assert_eq!(reflect(6, 5), 3);
+        assert_eq!(reflect(12, 5), 2);
+    }
+
+    #[test]
+    fn brightness_and_contrast_act_as_documented() {
+        let mut p = vec![0.2, 0.4, 0.6];
+        brightness_contrast(&mut p, 1.0, 0.5);
+        assert!((p[0] - 0.3).abs() < 1e-6 && (p[2] - 0.5).abs() < 1e-6);
+        brightness_contrast(&mut p, 1.5, 1.0);
+        assert!((p[1] - 0.6).abs() < 1e-6);
+    }
+}

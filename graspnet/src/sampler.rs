@@ -1,0 +1,217 @@
+//! Training and test samples generated from demonstration frames, on the fly.
+//!
+//! Labels (docs/graspnet.md):
+//! - positive: the target frame's centre crop, turned uniformly within +-3 degrees of an
+//!   orientation that looks as demonstrated (0, or a symmetric angle);
+//! - negative: a crop at least `POSITION_MARGIN` px off the centre, or turned at least
+//!   `ROTATION_MARGIN` degrees from every such orientation, so no negative is visually a
+//!   positive. The mix (fractions of negatives):
+//!   far (anywhere, any turn) 40%, near miss (8-24 px off, turned like a positive) 20%,
+//!   partly in view (40-90 px off) 15%, turned (centred, 5-15 degrees) 15%, turned far
+//!   (centred, any turn beyond the margin) 10%;
+//!   with the multi scheme a quarter of the negatives are instead other objects' positives.
+//! - every sample: brightness and contrast factors uniform in [0.5, 1.5].
+//!
+//! Each sample is drawn from its own ChaCha8 stream keyed by (seed, stream, index), so the
+//! same seed gives the same samples in any order and on any number of threads.
+
+use crate::frame::{Frame, brightness_contrast, crop_into};
+use crate::model::{CROP, PIXEL_MEAN, PIXEL_STD};
+use crate::symmetry::Symmetry;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+
+pub const POSITIVE_ROTATION: f32 = 3.0;
+pub const POSITION_MARGIN: f32 = 8.0;
+pub const ROTATION_MARGIN: f32 = 5.0;
+const NEAR_MISS: (f32, f32) = (8.0, 24.0);
+const PARTIAL: (f32, f32) = (40.0, 90.0);
+const TURNED: (f32, f32) = (5.0, 15.0);
+pub const BRIGHTNESS: (f32, f32) = (0.5, 1.5);
+pub const CONTRAST: (f32, f32) = (0.5, 1.5);
+
+/// Which streams of samples there are: training, validation and test never share samples.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Stream {
+    Train,
+    Validation,
+    Test,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Scheme {
+    /// The target's own frame only.
+    Single,
+    /// Plus the other objects' positives as negatives.
+    Multi,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Kind {
+    Positive,
+    Far,
+    NearMiss,
+    Partial,
+    Turned,
+    TurnedFar,
+    /// Another object's positive.
+    Other,
+}
+
+/// What a sample is, before it is rendered.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Spec {
+    pub kind: Kind,
+    /// Frame it is cut from: 0 the target, k > 0 the k-th other demonstration.
+    pub source: usize,
+    pub centre: (f32, f32),
+    pub angle: f32,
+    pub brightness: f32,
+    pub contrast: f32,
+}
+
+impl Spec {
+    pub fn label(&self) -> f32 {
+        if self.kind == Kind::Positive { 1.0 } else { 0.0 }
+    }
+}
+
+pub struct Sampler<'a> {
+    target: &'a Frame,
+    others: Vec<&'a Frame>,
+    symmetry: Symmetry,
+    scheme: Scheme,
+    seed: u64,
+}
+
+fn uniform(rng: &mut ChaCha8Rng, (lo, hi): (f32, f32)) -> f32 {
+    rng.random_range(lo..hi)
+}
+
+impl<'a> Sampler<'a> {
+    pub fn new(
+        target: &'a Frame,
+        others: Vec<&'a Frame>,
+        symmetry: Symmetry,
+        scheme: Scheme,
+        seed: u64,
+    ) -> Self {
+        Self {
+            target,
+            others,
+            symmetry,
+            scheme,
+            seed,
+        }
+    }
+
+    pub fn symmetry(&self) -> &Symmetry {
+        &self.symmetry
+    }
+
+    fn rng(&self, stream: Stream, index: u64) -> ChaCha8Rng {
+        let s = match stream {
+            Stream::Train => 0x7472_6169_6e00_0000u64,
+            Stream::Validation => 0x7661_6c00_0000_0000,
+            Stream::Test => 0x7465_7374_0000_0000,
+        };
+        let mut k = self.seed ^ s ^ index.wrapping_mul(0x9E37_79B9_7F4A_7C15);
+        k = (k ^ (k >> 31)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        ChaCha8Rng::seed_from_u64(k ^ (k >> 29))
+    }
+
+    /// The sample at `index` of a stream: even indices are positives, odd ones negatives, so
+    /// every batch is balanced.
+    pub fn spec(&self, stream: Stream, index: u64) -> Spec {
+        let mut rng = self.rng(stream, index);
+        let brightness = uniform(&mut rng, BRIGHTNESS);
+        let contrast = uniform(&mut rng, CONTRAST);
+        let centre = self.target.centre();
+        let mut spec = |kind, source, centre, angle| Spec {
+            kind,
+            source,
+            centre,
+            angle,
+            brightness,
+            contrast,
+        };
+        if index % 2 == 0 {
+            let s = self.symmetry.angles[rng.random_range(0..self.symmetry.angles.len())];
+            let a = s + uniform(&mut rng, (-POSITIVE_ROTATION, POSITIVE_ROTATION));
+            return spec(Kind::Positive, 0, centre, crate::symmetry::wrap(a));
+        }
+        let mut pick: f32 = rng.random();
+        if self.scheme == Scheme::Multi && !self.others.is_empty() {
+            if pick < 0.25 {
+                let k = rng.random_range(0..self.others.len());
+                let a = uniform(&mut rng, (-POSITIVE_ROTATION, POSITIVE_ROTATION));
+                return spec(Kind::Other, k + 1, self.others[k].centre(), a);
+            }
+            pick = (pick - 0.25) / 0.75;
+        }
+        let any_turn = |rng: &mut ChaCha8Rng| uniform(rng, (-180.0, 180.0));
+        let offset = |rng: &mut ChaCha8Rng, (lo, hi): (f32, f32)| {
+            let (r, t) = (uniform(rng, (lo, hi)), uniform(rng, (0.0, std::f32::consts::TAU)));
+            (centre.0 + r * t.cos(), centre.1 + r * t.sin())
+        };
+        loop {
+            let (kind, at, angle) = if pick < 0.40 {
+                let at = (
+                    uniform(&mut rng, (0.0, self.target.width as f32 - 1.0)),
+                    uniform(&mut rng, (0.0, self.target.height as f32 - 1.0)),
+                );
+                (Kind::Far, at, any_turn(&mut rng))
+            } else if pick < 0.60 {
+                (
+                    Kind::NearMiss,
+                    offset(&mut rng, NEAR_MISS),
+                    uniform(&mut rng, (-POSITIVE_ROTATION, POSITIVE_ROTATION)),
+                )
+            } else if pick < 0.75 {
+                (Kind::Partial, offset(&mut rng, PARTIAL), any_turn(&mut rng))
+            } else if pick < 0.90 {
+                let sign = if rng.random::<bool>() { 1.0 } else { -1.0 };
+                (Kind::Turned, centre, sign * uniform(&mut rng, TURNED))
+            } else {
+                (Kind::TurnedFar, centre, any_turn(&mut rng))
+            };
+            let off = ((at.0 - centre.0).powi(2) + (at.1 - centre.1).powi(2)).sqrt();
+            if off >= POSITION_MARGIN || self.symmetry.distance(angle) >= ROTATION_MARGIN {
+                return spec(kind, 0, at, angle);
+            }
+            // Too close to a positive (a far sample near the centre, or a turn that is
+            // symmetric): draw again from the same kind.
+        }
+    }
+
+    /// Renders a sample as network input (planar RGB, normalised) into `out`.
+    pub fn render(&self, spec: &Spec, out: &mut [f32]) {
+        let frame = if spec.source == 0 {
+            self.target
+        } else {
+            self.others[spec.source - 1]
+        };
+        crop_into(frame, spec.centre.0, spec.centre.1, spec.angle, out);
+        brightness_contrast(out, spec.brightness, spec.contrast);
+        for v in out.iter_mut() {
+            *v = (*v - PIXEL_MEAN) / PIXEL_STD;
+        }
+    }
+
+    /// `count` samples of a stream from `first` on: inputs `[count, 3, CROP, CROP]` and labels.
+    pub fn batch(&self, stream: Stream, first: u64, count: usize) -> (Vec<f32>, Vec<f32>) {
+        let size = 3 * CROP * CROP;
+        let mut inputs = vec![0.0; count * size];
+        let labels: Vec<f32> = inputs
+            .par_chunks_mut(size)
+            .enumerate()
+            .map(|(i, out)| {
+                let spec = self.spec(stream, first + i as u64);
+                self.render(&spec, out);
+                spec.label()
+            })
+            .collect();
+        (inputs, labels)
+    }
+}
