@@ -11,5 +11,11 @@ pub mod atomic;
 pub mod demo;
 pub mod frame;
 pub mod model;
+pub mod recipe;
+pub mod reptile;
 pub mod sampler;
 pub mod symmetry;
+pub mod train;
+
+/// Goes into cache keys and model metadata: weights from another version are not reused.
+pub const VERSION: &str = env!("CARGO_PKG_VERSION");

@@ -128,7 +128,7 @@ impl<'a> Sampler<'a> {
         let brightness = uniform(&mut rng, BRIGHTNESS);
         let contrast = uniform(&mut rng, CONTRAST);
         let centre = self.target.centre();
-        let mut spec = |kind, source, centre, angle| Spec {
+        let spec = |kind, source, centre, angle| Spec {
             kind,
             source,
             centre,
@@ -137,9 +137,14 @@ impl<'a> Sampler<'a> {
             contrast,
         };
         if index % 2 == 0 {
-            let s = self.symmetry.angles[rng.random_range(0..self.symmetry.angles.len())];
+            let s = if self.symmetry.invariant {
+                uniform(&mut rng, (-180.0, 180.0))
+            } else {
+                self.symmetry.angles[rng.random_range(0..self.symmetry.angles.len())]
+            };
             let a = s + uniform(&mut rng, (-POSITIVE_ROTATION, POSITIVE_ROTATION));
-            return spec(Kind::Positive, 0, centre, crate::symmetry::wrap(a));
+            let at = self.symmetry.crop_centre(centre, s);
+            return spec(Kind::Positive, 0, at, crate::symmetry::wrap(a));
         }
         let mut pick: f32 = rng.random();
         if self.scheme == Scheme::Multi && !self.others.is_empty() {
@@ -155,6 +160,10 @@ impl<'a> Sampler<'a> {
             let (r, t) = (uniform(rng, (lo, hi)), uniform(rng, (0.0, std::f32::consts::TAU)));
             (centre.0 + r * t.cos(), centre.1 + r * t.sin())
         };
+        if self.symmetry.invariant && pick >= 0.75 {
+            // Turning tells nothing for this object: no rotation negatives, near misses instead.
+            pick = 0.5;
+        }
         loop {
             let (kind, at, angle) = if pick < 0.40 {
                 let at = (

@@ -1,0 +1,164 @@
+//! The three recipes end to end: from demonstrations to a trained network.
+//!
+//! - single: the target's frame only (512 x 64);
+//! - multi: plus the other demonstrations' positives as negatives (512 x 64);
+//! - reptile: initial weights meta-learned over the other demonstrations (cached), then 200 x 64
+//!   on the target with the multi scheme.
+//!
+//! Validation always uses the multi scheme (200 + 200), as the paper's protocol does.
+
+use crate::demo::Demo;
+use crate::model::GraspNet;
+use crate::reptile::{self, ReptileOptions};
+use crate::sampler::{Sampler, Scheme};
+use crate::symmetry::{self, Symmetry};
+use crate::train::{CurvePoint, Progress, TrainOptions, train};
+use anyhow::bail;
+use burn::prelude::*;
+use std::path::PathBuf;
+use std::sync::atomic::AtomicBool;
+use std::time::Instant;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum Recipe {
+    Single,
+    Multi,
+    Reptile,
+}
+
+impl Recipe {
+    pub fn name(self) -> &'static str {
+        match self {
+            Recipe::Single => "single",
+            Recipe::Multi => "multi",
+            Recipe::Reptile => "reptile",
+        }
+    }
+}
+
+#[derive(Debug, Clone)]
+pub struct Job {
+    pub recipe: Recipe,
+    pub seed: u64,
+    /// Override the recipe's iteration count (tests, quick looks).
+    pub iterations: Option<usize>,
+    /// Treat rotations under which the object looks the same as positives (beyond the paper).
+    pub symmetry_aware: bool,
+    pub meta: ReptileOptions,
+    /// Where Reptile's meta-learned weights are cached.
+    pub cache_dir: Option<PathBuf>,
+}
+
+impl Job {
+    pub fn new(recipe: Recipe, seed: u64) -> Self {
+        Self {
+            recipe,
+            seed,
+            iterations: None,
+            symmetry_aware: true,
+            meta: ReptileOptions::paper(),
+            cache_dir: None,
+        }
+    }
+}
+
+pub struct Outcome {
+    pub model: GraspNet,
+    pub curve: Vec<CurvePoint>,
+    pub validation_accuracy: f64,
+    pub symmetry: Symmetry,
+    pub iterations: usize,
+    pub wall_s: f64,
+    /// Reptile only: whether the meta-learned weights came from the cache.
+    pub meta_cached: Option<bool>,
+}
+
+/// Meta-training progress, then training progress.
+#[derive(Debug, Clone, Copy)]
+pub enum JobProgress {
+    Meta(reptile::MetaProgress),
+    Train(Progress),
+}
+
+pub fn symmetry_of(demo: &Demo, aware: bool) -> Symmetry {
+    if aware {
+        Symmetry::detect(&demo.frame, symmetry::DEFAULT_THRESHOLD).0
+    } else {
+        Symmetry::none()
+    }
+}
+
+pub fn run(
+    job: &Job,
+    target: &Demo,
+    others: &[Demo],
+    device: &Device,
+    stop: &AtomicBool,
+    observe: &mut dyn FnMut(JobProgress),
+) -> anyhow::Result<Outcome> {
+    let start = Instant::now();
+    let needs_others = matches!(job.recipe, Recipe::Multi | Recipe::Reptile);
+    if needs_others && others.is_empty() {
+        bail!(
+            "the {} recipe needs other demonstrations besides {}",
+            job.recipe.name(),
+            target.name()
+        );
+    }
+    if job.recipe == Recipe::Reptile && others.len() < job.meta.meta_batch {
+        bail!(
+            "reptile needs at least {} other demonstrations (its meta-batch), found {}",
+            job.meta.meta_batch,
+            others.len()
+        );
+    }
+    let symmetry = symmetry_of(target, job.symmetry_aware);
+    let other_frames: Vec<_> = others.iter().map(|d| &d.frame).collect();
+    let scheme = if job.recipe == Recipe::Single {
+        Scheme::Single
+    } else {
+        Scheme::Multi
+    };
+    let sampler = Sampler::new(
+        &target.frame,
+        other_frames.clone(),
+        symmetry.clone(),
+        scheme,
+        job.seed,
+    );
+    let validation = Sampler::new(
+        &target.frame,
+        other_frames,
+        symmetry.clone(),
+        Scheme::Multi,
+        job.seed,
+    );
+
+    device.seed(job.seed);
+    let mut model = GraspNet::new(device);
+    let mut opts = TrainOptions::paper();
+    let mut meta_cached = None;
+    if job.recipe == Recipe::Reptile {
+        let (phi, cached) =
+            reptile::initial_weights(job, others, device, stop, &mut |p| observe(JobProgress::Meta(p)))?;
+        model = model.with_flat(&phi);
+        meta_cached = Some(cached);
+        opts.iterations = 200;
+    }
+    if let Some(n) = job.iterations {
+        opts.iterations = n;
+    }
+    let trained = train(device, model, &sampler, &validation, &opts, stop, &mut |p| {
+        observe(JobProgress::Train(p))
+    })?;
+    Ok(Outcome {
+        validation_accuracy: trained.curve.last().map_or(f64::NAN, |c| c.accuracy),
+        model: trained.model,
+        curve: trained.curve,
+        symmetry,
+        iterations: opts.iterations,
+        wall_s: start.elapsed().as_secs_f64(),
+        meta_cached,
+    })
+}

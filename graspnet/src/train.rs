@@ -1,0 +1,163 @@
+//! The training loop shared by every recipe: Adam on binary cross-entropy, batches generated one
+//! ahead on another thread while the current one trains.
+
+use crate::model::{CROP, GraspNet};
+use crate::sampler::{Sampler, Stream};
+use burn::nn::loss::BinaryCrossEntropyLossConfig;
+use burn::optim::{AdamConfig, GradientsParams};
+use burn::prelude::*;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+#[derive(Debug, Clone)]
+pub struct TrainOptions {
+    pub iterations: usize,
+    pub batch: usize,
+    pub lr: f64,
+    /// Adam's beta1 (0.9 normally; Reptile's inner loop uses 0: no momentum).
+    pub beta1: f32,
+    /// Measure validation accuracy every this many iterations (and at the end).
+    pub validate_every: usize,
+}
+
+impl TrainOptions {
+    /// The paper's recipe: 512 iterations of 64, Adam with lr 0.001.
+    pub fn paper() -> Self {
+        Self {
+            iterations: 512,
+            batch: 64,
+            lr: 1e-3,
+            beta1: 0.9,
+            validate_every: 32,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct CurvePoint {
+    pub iteration: usize,
+    pub accuracy: f64,
+}
+
+/// What happens while training, for progress bars.
+#[derive(Debug, Clone, Copy)]
+pub enum Progress {
+    Step { iteration: usize, of: usize, loss: f32 },
+    Validated { iteration: usize, accuracy: f64 },
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum TrainError {
+    #[error("interrupted at iteration {0}; nothing was written")]
+    Interrupted(usize),
+    #[error("the loss became {loss} at iteration {iteration}; training diverged, nothing was written")]
+    Diverged { iteration: usize, loss: f32 },
+}
+
+pub struct Trained {
+    pub model: GraspNet,
+    pub curve: Vec<CurvePoint>,
+    pub final_loss: f32,
+}
+
+/// A batch as tensors on `device`.
+pub fn tensors(device: &Device, inputs: Vec<f32>, labels: &[f32]) -> (Tensor<4>, Tensor<2, Int>) {
+    let n = labels.len();
+    let x = Tensor::<4>::from_data(TensorData::new(inputs, [n, 3, CROP, CROP]), device);
+    let y: Vec<i64> = labels.iter().map(|&l| l as i64).collect();
+    (x, Tensor::<2, Int>::from_data(TensorData::new(y, [n, 1]), device))
+}
+
+/// Fraction of `count` samples of a stream (half positive, half negative) the model gets right.
+pub fn accuracy(model: &GraspNet, sampler: &Sampler, stream: Stream, count: usize, device: &Device) -> f64 {
+    let model = model.valid();
+    let device = device.clone().without_autodiff();
+    let mut right = 0usize;
+    let chunk = 250;
+    let mut first = 0;
+    while first < count {
+        let n = chunk.min(count - first);
+        let (inputs, labels) = sampler.batch(stream, first as u64, n);
+        let (x, _) = tensors(&device, inputs, &labels);
+        let logits = crate::model::to_vec(model.forward(x));
+        right += logits
+            .iter()
+            .zip(&labels)
+            .filter(|(z, l)| (**z > 0.0) == (**l > 0.5))
+            .count();
+        first += n;
+    }
+    right as f64 / count as f64
+}
+
+/// Trains `model` on `sampler`'s training stream, validating on `validation` (the multi scheme,
+/// 200 + 200 samples).
+pub fn train(
+    device: &Device,
+    model: GraspNet,
+    sampler: &Sampler,
+    validation: &Sampler,
+    opts: &TrainOptions,
+    stop: &AtomicBool,
+    observe: &mut dyn FnMut(Progress),
+) -> Result<Trained, TrainError> {
+    let mut optim = AdamConfig::new()
+        .with_beta_1(opts.beta1)
+        .with_epsilon(1e-8)
+        .init();
+    let bce = BinaryCrossEntropyLossConfig::new().with_logits(true).init(device);
+    let mut curve = Vec::new();
+    let mut final_loss = f32::NAN;
+    let model = std::thread::scope(|scope| {
+        let mut model = model;
+        let (tx, rx) = std::sync::mpsc::sync_channel(2);
+        scope.spawn(move || {
+            for it in 0..opts.iterations {
+                let batch = sampler.batch(Stream::Train, (it * opts.batch) as u64, opts.batch);
+                if tx.send(batch).is_err() {
+                    return;
+                }
+            }
+        });
+        for it in 0..opts.iterations {
+            if stop.load(Ordering::Relaxed) {
+                return Err(TrainError::Interrupted(it));
+            }
+            let (inputs, labels) = rx.recv().expect("the sample thread runs as long as training");
+            let (x, y) = tensors(device, inputs, &labels);
+            let logits = model.forward(x).reshape([opts.batch, 1]);
+            let loss = bce.forward(logits, y);
+            let value = loss.clone().into_scalar::<f32>();
+            if !value.is_finite() {
+                return Err(TrainError::Diverged {
+                    iteration: it,
+                    loss: value,
+                });
+            }
+            let grads = GradientsParams::from_grads(loss.backward(), &model);
+            model = optim.step(opts.lr, model, grads);
+            final_loss = value;
+            observe(Progress::Step {
+                iteration: it + 1,
+                of: opts.iterations,
+                loss: value,
+            });
+            if (it + 1) % opts.validate_every == 0 || it + 1 == opts.iterations {
+                let a = accuracy(&model, validation, Stream::Validation, 400, device);
+                curve.push(CurvePoint {
+                    iteration: it + 1,
+                    accuracy: a,
+                });
+                observe(Progress::Validated {
+                    iteration: it + 1,
+                    accuracy: a,
+                });
+            }
+        }
+        Ok(model)
+    })?;
+    Ok(Trained {
+        model,
+        curve,
+        final_loss,
+    })
+}
