@@ -19,3 +19,6 @@ pub mod train;
 
 /// Goes into cache keys and model metadata: weights from another version are not reused.
 pub const VERSION: &str = env!("CARGO_PKG_VERSION");
+pub mod card;
+pub mod export;
+pub mod pipeline;

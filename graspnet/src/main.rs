@@ -54,9 +54,12 @@ enum Command {
         /// Label every rotation as the paper does, ignoring the object's symmetry.
         #[arg(long)]
         no_symmetry: bool,
-        /// Where models/<object>.onnx and .yaml go.
+        /// Where <object>.onnx and <object>.yaml go.
         #[arg(long, default_value = "models")]
         out: PathBuf,
+        /// Skip the 10,000-sample test accuracy.
+        #[arg(long)]
+        no_test: bool,
     },
 }
 
@@ -136,6 +139,7 @@ fn main() -> anyhow::Result<()> {
             iterations,
             no_symmetry,
             out,
+            no_test,
         } => {
             let all = load_all(&demos)?;
             let (target, others) = split(all, &object, &demos)?;
@@ -146,34 +150,44 @@ fn main() -> anyhow::Result<()> {
             let stop = interrupt_flag()?;
             let (meta_bar, train_bar) = (bar(job.meta.outer_iterations as u64, "meta"), bar(0, "train"));
             let (mut loss, mut acc) = (f32::NAN, f64::NAN);
-            let outcome = graspnet::recipe::run(&job, &target, &others, &device, &stop, &mut |p| match p {
-                JobProgress::Meta(m) => {
-                    meta_bar.set_position(m.iteration as u64);
-                    meta_bar.set_message(format!("loss {:.3}", m.loss));
-                }
-                JobProgress::Train(Progress::Step {
-                    iteration,
-                    of,
-                    loss: l,
-                }) => {
-                    train_bar.set_length(of as u64);
-                    train_bar.set_position(iteration as u64);
-                    loss = l;
-                    train_bar.set_message(format!("loss {loss:.3} val {acc:.3}"));
-                }
-                JobProgress::Train(Progress::Validated { accuracy, .. }) => acc = accuracy,
-            })?;
+            let written = graspnet::pipeline::train_and_export(
+                &job,
+                &target,
+                &others,
+                &out,
+                !no_test,
+                &device,
+                &stop,
+                &mut |p| match p {
+                    JobProgress::Meta(m) => {
+                        meta_bar.set_position(m.iteration as u64);
+                        meta_bar.set_message(format!("loss {:.3}", m.loss));
+                    }
+                    JobProgress::Train(Progress::Step {
+                        iteration,
+                        of,
+                        loss: l,
+                    }) => {
+                        train_bar.set_length(of as u64);
+                        train_bar.set_position(iteration as u64);
+                        loss = l;
+                        train_bar.set_message(format!("loss {loss:.3} val {acc:.3}"));
+                    }
+                    JobProgress::Train(Progress::Validated { accuracy, .. }) => acc = accuracy,
+                },
+            )?;
             meta_bar.finish_and_clear();
             train_bar.finish();
+            let c = &written.card;
+            let test = c
+                .test_accuracy
+                .map_or("not measured".into(), |t| format!("{t:.3}"));
             println!(
-                "{object}: {} recipe, {} iterations in {:.1} s, validation accuracy {:.3}, symmetric at {:?} deg",
-                recipe.name(),
-                outcome.iterations,
-                outcome.wall_s,
-                outcome.validation_accuracy,
-                outcome.symmetry.angles
+                "{object}: {} recipe, {} iterations in {:.1} s; validation accuracy {:.3}, test accuracy {test}",
+                c.recipe, c.iterations, c.wall_time_s, c.validation_accuracy
             );
-            let _ = out;
+            let (onnx, card) = graspnet::card::paths(&out, &object);
+            println!("model: {}\ncard:  {}", onnx.display(), card.display());
         }
     }
     Ok(())

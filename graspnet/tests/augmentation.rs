@@ -1,0 +1,163 @@
+//! The samples: positives centred and turned at most 3 degrees, negatives outside the margins,
+//! brightness and contrast in range, and the same seed giving the same samples.
+
+mod common;
+
+use graspnet::sampler::*;
+use graspnet::symmetry::Symmetry;
+
+fn offset(spec: &Spec, centre: (f32, f32)) -> f32 {
+    ((spec.centre.0 - centre.0).powi(2) + (spec.centre.1 - centre.1).powi(2)).sqrt()
+}
+
+#[test]
+fn positives_are_centred_and_within_3_degrees() {
+    let (target, others) = common::split("green_triangle");
+    let frames = others.iter().map(|d| &d.frame).collect();
+    let s = Sampler::new(&target.frame, frames, Symmetry::none(), Scheme::Multi, 1);
+    let centre = target.frame.centre();
+    for i in (0..20_000).step_by(2) {
+        let spec = s.spec(Stream::Train, i);
+        assert_eq!(spec.kind, Kind::Positive);
+        assert!(offset(&spec, centre) < 1e-4, "{spec:?}");
+        assert!(spec.angle.abs() <= POSITIVE_ROTATION, "{spec:?}");
+    }
+}
+
+#[test]
+fn negatives_keep_their_margins_and_cover_every_kind() {
+    let (target, others) = common::split("red_cube");
+    let frames = others.iter().map(|d| &d.frame).collect();
+    let sym = Symmetry::detect(&target.frame, graspnet::symmetry::DEFAULT_THRESHOLD).0;
+    assert_eq!(sym.angles.len(), 4, "the cube looks the same every 90 degrees");
+    let s = Sampler::new(&target.frame, frames, sym.clone(), Scheme::Multi, 2);
+    let centre = target.frame.centre();
+    let mut kinds = std::collections::HashMap::new();
+    for i in (1..40_000).step_by(2) {
+        let spec = s.spec(Stream::Train, i);
+        *kinds.entry(format!("{:?}", spec.kind)).or_insert(0usize) += 1;
+        match spec.kind {
+            Kind::Positive => panic!("odd indices are negatives"),
+            Kind::Other => assert!(spec.source > 0),
+            _ => {
+                assert_eq!(spec.source, 0);
+                let near = offset(&spec, centre) < POSITION_MARGIN;
+                assert!(
+                    !near || sym.distance(spec.angle) >= ROTATION_MARGIN,
+                    "a negative that is a positive: {spec:?}"
+                );
+            }
+        }
+    }
+    let n = 20_000.0;
+    let share = |k: &str| kinds.get(k).copied().unwrap_or(0) as f64 / n;
+    println!("{kinds:?}");
+    // The documented mix: a quarter other objects, then 40/20/15/15/10 of the rest.
+    for (k, want) in [
+        ("Other", 0.25),
+        ("Far", 0.30),
+        ("NearMiss", 0.15),
+        ("Partial", 0.1125),
+        ("Turned", 0.1125),
+        ("TurnedFar", 0.075),
+    ] {
+        assert!(
+            (share(k) - want).abs() < 0.02,
+            "{k}: {:.3} instead of {want}",
+            share(k)
+        );
+    }
+    // Hard negatives really are hard: just past the margins.
+    let hard: Vec<Spec> = (1..4000)
+        .step_by(2)
+        .map(|i| s.spec(Stream::Train, i))
+        .filter(|s| s.kind == Kind::Turned)
+        .collect();
+    assert!(hard.iter().all(|h| (5.0..=15.0).contains(&h.angle.abs())));
+    let near: Vec<Spec> = (1..4000)
+        .step_by(2)
+        .map(|i| s.spec(Stream::Train, i))
+        .filter(|s| s.kind == Kind::NearMiss)
+        .collect();
+    assert!(near.iter().all(|h| (8.0..=24.0).contains(&offset(h, centre))));
+}
+
+#[test]
+fn brightness_and_contrast_are_uniform_in_their_ranges() {
+    let (target, _) = common::split("blue_hexagon");
+    let s = Sampler::new(&target.frame, vec![], Symmetry::none(), Scheme::Single, 3);
+    let specs: Vec<Spec> = (0..20_000).map(|i| s.spec(Stream::Train, i)).collect();
+    for (name, get, (lo, hi)) in [
+        (
+            "brightness",
+            (|s: &Spec| s.brightness) as fn(&Spec) -> f32,
+            BRIGHTNESS,
+        ),
+        ("contrast", |s: &Spec| s.contrast, CONTRAST),
+    ] {
+        let v: Vec<f32> = specs.iter().map(get).collect();
+        let (min, max) = v
+            .iter()
+            .fold((f32::MAX, f32::MIN), |(a, b), x| (a.min(*x), b.max(*x)));
+        let mean = v.iter().sum::<f32>() / v.len() as f32;
+        let below = v.iter().filter(|x| **x < (lo + hi) / 2.0).count() as f32 / v.len() as f32;
+        assert!(
+            min >= lo && max <= hi,
+            "{name} outside [{lo}, {hi}]: {min}..{max}"
+        );
+        assert!(
+            min < lo + 0.01 && max > hi - 0.01,
+            "{name} does not cover its range"
+        );
+        assert!((mean - (lo + hi) / 2.0).abs() < 0.01, "{name} mean {mean}");
+        assert!((below - 0.5).abs() < 0.02, "{name} is not uniform");
+    }
+}
+
+#[test]
+fn the_same_seed_gives_the_same_samples_on_any_thread_count() {
+    let (target, others) = common::split("pink_star");
+    let frames: Vec<_> = others.iter().map(|d| &d.frame).collect();
+    let a = Sampler::new(&target.frame, frames.clone(), Symmetry::none(), Scheme::Multi, 7);
+    let b = Sampler::new(&target.frame, frames.clone(), Symmetry::none(), Scheme::Multi, 7);
+    let c = Sampler::new(&target.frame, frames, Symmetry::none(), Scheme::Multi, 8);
+    let (x1, y1) = a.batch(Stream::Train, 640, 32);
+    let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+    let (x2, y2) = one.install(|| b.batch(Stream::Train, 640, 32));
+    assert_eq!(y1, y2);
+    assert!(x1 == x2, "same seed, different pixels");
+    let (x3, _) = c.batch(Stream::Train, 640, 32);
+    assert!(x1 != x3, "another seed should give other samples");
+    // Streams never share samples.
+    assert_ne!(a.spec(Stream::Train, 5), a.spec(Stream::Test, 5));
+}
+
+#[test]
+fn symmetric_positives_are_turned_about_the_object_not_the_frame() {
+    use graspnet::symmetry::{object_mask, table_chroma};
+    let (target, _) = common::split("teal_pentagon");
+    let sym = Symmetry::detect(&target.frame, graspnet::symmetry::DEFAULT_THRESHOLD).0;
+    assert_eq!(sym.angles.len(), 5);
+    assert!(
+        sym.offset.1.abs() > 2.0,
+        "the fixture's pentagon sits off centre: {:?}",
+        sym.offset
+    );
+    let f = &target.frame;
+    let (table, c) = (table_chroma(f), f.centre());
+    let demo = object_mask(f, table, c.0, c.1, 0.0);
+    let iou = |m: &[bool]| {
+        let i = m.iter().zip(&demo).filter(|(a, b)| **a && **b).count() as f32;
+        i / m.iter().zip(&demo).filter(|(a, b)| **a || **b).count() as f32
+    };
+    for &a in &sym.angles[1..] {
+        let (u, v) = sym.crop_centre(c, a);
+        let about_object = iou(&object_mask(f, table, u, v, a));
+        let about_frame = iou(&object_mask(f, table, c.0, c.1, a));
+        println!("{a:>6} deg: object {about_object:.3}, frame {about_frame:.3}");
+        assert!(
+            about_object > 0.93 && about_object > about_frame + 0.03,
+            "at {a}: {about_object} vs {about_frame}"
+        );
+    }
+}

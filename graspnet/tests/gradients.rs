@@ -1,0 +1,81 @@
+//! burn's backward pass through GraspNet agrees with finite differences. The loss is linear in
+//! the logits (sum of logit times +-1), so the gradients are large enough for f32 central
+//! differences to resolve; BCE's own derivative is burn's, tested upstream.
+
+mod common;
+
+use burn::prelude::*;
+use graspnet::model::GraspNet;
+use graspnet::sampler::{Sampler, Scheme, Stream};
+use graspnet::symmetry::Symmetry;
+use graspnet::train::tensors;
+
+fn loss(model: &GraspNet, x: &Tensor<4>, y: &Tensor<2, Int>) -> Tensor<1> {
+    let sign = y.clone().float().mul_scalar(2.0).sub_scalar(1.0);
+    (model.forward(x.clone()).reshape([2, 1]) * sign).sum()
+}
+
+#[test]
+fn gradients_match_finite_differences() {
+    let (target, _) = common::split("orange_cross");
+    let s = Sampler::new(&target.frame, vec![], Symmetry::none(), Scheme::Single, 5);
+    let (inputs, labels) = s.batch(Stream::Train, 0, 2); // one positive, one negative
+    let device = Device::flex().autodiff();
+    device.seed(11);
+    let model = GraspNet::new(&device);
+    let (x, y) = tensors(&device, inputs.clone(), &labels);
+    let grads = loss(&model, &x, &y).backward();
+    let analytic: Vec<f32> = [
+        model.conv1.weight.val().grad(&grads).unwrap().into_data(),
+        model.conv4.weight.val().grad(&grads).unwrap().into_data(),
+        model
+            .fc1
+            .bias
+            .as_ref()
+            .unwrap()
+            .val()
+            .grad(&grads)
+            .unwrap()
+            .into_data(),
+        model.fc2.weight.val().grad(&grads).unwrap().into_data(),
+    ]
+    .into_iter()
+    .flat_map(|d| d.convert::<f32>().try_to_vec::<f32>().unwrap())
+    .collect();
+
+    // The same entries, numerically: central differences in the flat parameter vector, whose
+    // layout is conv1.w, conv1.b, conv2.w, ..., fc2.w, fc2.b.
+    let plain = Device::flex();
+    let flat = model.valid().flat();
+    let (xp, yp) = tensors(&plain, inputs, &labels);
+    let base = GraspNet::new(&plain);
+    let f = |p: &[f32]| loss(&base.clone().with_flat(p), &xp, &yp).into_scalar::<f32>() as f64;
+    let offsets = {
+        let sizes = [600, 8, 1600, 8, 3200, 16, 6400, 16, 256, 16, 16, 1];
+        let start = |k: usize| sizes[..k].iter().sum::<usize>();
+        [(start(0), 600), (start(6), 6400), (start(9), 16), (start(10), 16)]
+    };
+    let mut k = 0;
+    let mut worst = 0.0f64;
+    let mut checked = 0;
+    for (start, len) in offsets {
+        for j in (0..len).step_by((len / 7).max(1)) {
+            let g = analytic[k + j] as f64;
+            let eps = 1e-3;
+            let (mut up, mut down) = (flat.clone(), flat.clone());
+            up[start + j] += eps;
+            down[start + j] -= eps;
+            let numeric = (f(&up) - f(&down)) / (2.0 * eps as f64);
+            let err = (g - numeric).abs() / (g.abs().max(numeric.abs()).max(1e-2));
+            worst = worst.max(err);
+            checked += 1;
+            assert!(
+                err < 0.05,
+                "parameter {}: analytic {g:.6}, numeric {numeric:.6}",
+                start + j
+            );
+        }
+        k += len;
+    }
+    println!("{checked} gradient entries, worst relative error {worst:.4}");
+}
