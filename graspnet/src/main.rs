@@ -154,8 +154,10 @@ fn main() -> anyhow::Result<()> {
                 &job,
                 &target,
                 &others,
-                &out,
-                !no_test,
+                graspnet::pipeline::Output {
+                    dir: &out,
+                    test_accuracy: !no_test,
+                },
                 &device,
                 &stop,
                 &mut |p| match p {

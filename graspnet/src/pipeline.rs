@@ -25,6 +25,14 @@ pub fn test_accuracy(outcome: &Outcome, target: &Demo, others: &[Demo], seed: u6
     accuracy(&outcome.model, &test, Stream::Test, 10_000, device)
 }
 
+/// Where a trained model goes, and whether to measure its test accuracy on the way.
+#[derive(Debug, Clone, Copy)]
+pub struct Output<'a> {
+    pub dir: &'a Path,
+    /// The paper's 10,000-sample test accuracy, on the model card (a few seconds).
+    pub test_accuracy: bool,
+}
+
 pub struct Written {
     pub outcome: Outcome,
     pub card: ModelCard,
@@ -36,14 +44,15 @@ pub fn train_and_export(
     job: &Job,
     target: &Demo,
     others: &[Demo],
-    out: &Path,
-    with_test: bool,
+    output: Output,
     device: &Device,
     stop: &AtomicBool,
     observe: &mut dyn FnMut(JobProgress),
 ) -> anyhow::Result<Written> {
     let outcome = recipe::run(job, target, others, device, stop, observe)?;
-    let test_accuracy = with_test.then(|| test_accuracy(&outcome, target, others, job.seed, device));
+    let test_accuracy = output
+        .test_accuracy
+        .then(|| test_accuracy(&outcome, target, others, job.seed, device));
 
     let mut prints: Vec<String> = others.iter().map(Demo::fingerprint).collect();
     prints.sort();
@@ -106,6 +115,6 @@ pub fn train_and_export(
         onnx: format!("{}.onnx", target.name()),
         graspnet_version: crate::VERSION.into(),
     };
-    card::write(out, &card, &onnx)?;
+    card::write(output.dir, &card, &onnx)?;
     Ok(Written { outcome, card })
 }

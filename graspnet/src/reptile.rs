@@ -78,7 +78,7 @@ pub fn meta_train(
                 others,
                 symmetry,
                 Scheme::Multi,
-                seed ^ (i as u64 + 1) * 0x51ed,
+                seed ^ ((i as u64 + 1) * 0x51ed),
             )
         })
         .collect();

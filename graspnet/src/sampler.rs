@@ -136,7 +136,7 @@ impl<'a> Sampler<'a> {
             brightness,
             contrast,
         };
-        if index % 2 == 0 {
+        if index.is_multiple_of(2) {
             let s = if self.symmetry.invariant {
                 uniform(&mut rng, (-180.0, 180.0))
             } else {

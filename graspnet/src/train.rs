@@ -67,6 +67,14 @@ pub fn tensors(device: &Device, inputs: Vec<f32>, labels: &[f32]) -> (Tensor<4>,
     (x, Tensor::<2, Int>::from_data(TensorData::new(y, [n, 1]), device))
 }
 
+/// The network's probability for each sample of a batch of crops (inputs `[n, 3, CROP, CROP]`).
+pub fn probabilities(model: &GraspNet, inputs: Vec<f32>, device: &Device) -> Vec<f32> {
+    let n = inputs.len() / (3 * CROP * CROP);
+    let device = device.clone().without_autodiff();
+    let x = Tensor::<4>::from_data(TensorData::new(inputs, [n, 3, CROP, CROP]), &device);
+    crate::model::to_vec(burn::tensor::activation::sigmoid(model.valid().forward(x)))
+}
+
 /// Fraction of `count` samples of a stream (half positive, half negative) the model gets right.
 pub fn accuracy(model: &GraspNet, sampler: &Sampler, stream: Stream, count: usize, device: &Device) -> f64 {
     let model = model.valid();
