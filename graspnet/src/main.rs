@@ -27,6 +27,62 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// The paper's evaluation: every object x recipe x seed, test accuracy on 10,000 samples,
+    /// a markdown table beside the paper's, JSON, and validation-curve plots. Resumable.
+    Eval {
+        #[arg(long)]
+        demos: PathBuf,
+        #[arg(long, default_value = "runs/eval")]
+        out: PathBuf,
+        #[arg(
+            long,
+            value_enum,
+            value_delimiter = ',',
+            default_value = "single,multi,reptile"
+        )]
+        recipes: Vec<Recipe>,
+        #[arg(long, value_delimiter = ',', default_value = "0,1,2,3,4")]
+        seeds: Vec<u64>,
+        /// Only these objects (default: all).
+        #[arg(long, value_delimiter = ',')]
+        objects: Option<Vec<String>>,
+        /// Override every recipe's iteration count.
+        #[arg(long)]
+        iterations: Option<usize>,
+        /// Reptile's outer iterations (the paper: 250).
+        #[arg(long, default_value_t = 250)]
+        meta_outer: usize,
+    },
+    /// Meta-train Reptile's initial weights for an object (over the other demonstrations).
+    Meta {
+        #[arg(long)]
+        demos: PathBuf,
+        #[arg(long)]
+        object: String,
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        #[arg(long, default_value = "models")]
+        out: PathBuf,
+    },
+    /// Export a raw parameter file (.params, e.g. Reptile's cache) as a checked ONNX model.
+    Export {
+        #[arg(long)]
+        params: PathBuf,
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Draw a model's activation map over a frame: heatmap, peak, and the arrow the servo would
+    /// follow from the image centre.
+    Overlay {
+        /// An exported model (.onnx).
+        #[arg(long)]
+        model: PathBuf,
+        /// A 640x480 frame (PNG).
+        #[arg(long)]
+        frame: PathBuf,
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Show the rotations under which an object's demonstration looks the same.
     Symmetry {
         #[arg(long)]
@@ -112,6 +168,151 @@ fn main() -> anyhow::Result<()> {
     let cli = Cli::parse();
     let device = device(&cli.device)?;
     match cli.command {
+        Command::Eval {
+            demos,
+            out,
+            recipes,
+            seeds,
+            objects,
+            iterations,
+            meta_outer,
+        } => {
+            let all = load_all(&demos)?;
+            let mut meta = graspnet::reptile::ReptileOptions::paper();
+            meta.outer_iterations = meta_outer;
+            let plan = graspnet::eval::Plan {
+                recipes: recipes.clone(),
+                seeds,
+                objects: objects.clone(),
+                iterations,
+                meta,
+                out: out.clone(),
+            };
+            let stop = interrupt_flag()?;
+            let runs_bar = bar(0, "runs");
+            let step_bar = bar(0, "train");
+            let runs = graspnet::eval::evaluate(&plan, &all, &device, &stop, &mut |p| match p {
+                graspnet::eval::EvalProgress::Start {
+                    object,
+                    recipe,
+                    seed,
+                    done,
+                    of,
+                } => {
+                    runs_bar.set_length(of as u64);
+                    runs_bar.set_position(done as u64);
+                    runs_bar.set_message(format!("{object} {} seed {seed}", recipe.name()));
+                }
+                graspnet::eval::EvalProgress::Job(JobProgress::Meta(m)) => {
+                    step_bar.set_length(m.of as u64);
+                    step_bar.set_position(m.iteration as u64);
+                    step_bar.set_message(format!("meta loss {:.3}", m.loss));
+                }
+                graspnet::eval::EvalProgress::Job(JobProgress::Train(Progress::Step {
+                    iteration,
+                    of,
+                    loss,
+                })) => {
+                    step_bar.set_length(of as u64);
+                    step_bar.set_position(iteration as u64);
+                    step_bar.set_message(format!("loss {loss:.3}"));
+                }
+                graspnet::eval::EvalProgress::Job(JobProgress::Train(Progress::Validated { .. })) => {}
+            })?;
+            runs_bar.finish();
+            step_bar.finish_and_clear();
+            let names: Vec<String> =
+                objects.unwrap_or_else(|| all.iter().map(|d| d.name().to_string()).collect());
+            let summary = graspnet::eval::write_report(&out, &runs, &names, &recipes)?;
+            println!("{}", graspnet::eval::markdown(&summary));
+            println!("report: {}", out.join("results.md").display());
+        }
+        Command::Meta {
+            demos,
+            object,
+            seed,
+            out,
+        } => {
+            let (target, others) = split(load_all(&demos)?, &object, &demos)?;
+            let mut job = Job::new(Recipe::Reptile, seed);
+            job.cache_dir = Some(out.join("cache"));
+            let stop = interrupt_flag()?;
+            let b = bar(job.meta.outer_iterations as u64, "meta");
+            let (phi, cached) =
+                graspnet::reptile::initial_weights(&job, &others, &device, &stop, &mut |m| {
+                    b.set_position(m.iteration as u64);
+                    b.set_message(format!("loss {:.3}", m.loss));
+                })?;
+            b.finish();
+            let key = graspnet::reptile::cache_key(&others, &job.meta, seed);
+            println!(
+                "{object}: meta-learned initial weights ({} parameters) over {} demonstrations{}: {}",
+                phi.len(),
+                others.len(),
+                if cached { ", from the cache" } else { "" },
+                out.join("cache").join(format!("reptile-{key}.params")).display()
+            );
+            let _ = target;
+        }
+        Command::Export { params, out } => {
+            let flat = graspnet::reptile::load_params(&params)?;
+            let plain = burn::prelude::Device::flex();
+            let model = graspnet::model::GraspNet::new(&plain);
+            anyhow::ensure!(
+                flat.len() == model.param_count(),
+                "{}: {} parameters, GraspNet has {}",
+                params.display(),
+                flat.len(),
+                model.param_count()
+            );
+            let model = model.with_flat(&flat);
+            let crop: Vec<f32> = (0..3 * 128 * 128)
+                .map(|i| ((i * 7919) % 1000) as f32 / 500.0 - 1.0)
+                .collect();
+            let frame: Vec<f32> = (0..3 * 480 * 640)
+                .map(|i| ((i * 104_729) % 1000) as f32 / 500.0 - 1.0)
+                .collect();
+            let mut meta = graspnet::export::geometry_metadata();
+            meta.push(("source".into(), params.display().to_string()));
+            let (onnx, diff) = graspnet::export::export_checked(&model, &meta, &crop, &frame, (480, 640))?;
+            graspnet::atomic::write(&out, &onnx)?;
+            println!("{} (tract agrees within {diff:.1e})", out.display());
+        }
+        Command::Overlay { model, frame, out } => {
+            let onnx = std::fs::read(&model).with_context(|| format!("{}: cannot read", model.display()))?;
+            let img = image::open(&frame)
+                .with_context(|| format!("{}: not a readable image", frame.display()))?
+                .to_rgb8();
+            let f = graspnet::frame::Frame::from_rgb8(&img);
+            let input: Vec<f32> = f
+                .data
+                .iter()
+                .map(|v| (v - graspnet::model::PIXEL_MEAN) / graspnet::model::PIXEL_STD)
+                .collect();
+            let data = graspnet::export::run_tract(&onnx, &input, f.height, f.width)?;
+            let map = graspnet::map::ActivationMap {
+                width: graspnet::model::map_size(f.width),
+                height: graspnet::model::map_size(f.height),
+                data,
+            };
+            let peak = map.peak();
+            let caption = model
+                .file_stem()
+                .and_then(|s| s.to_str())
+                .unwrap_or("model")
+                .to_string();
+            graspnet::plot::overlay(&out, &f, &map, &peak, &caption)?;
+            let (cu, cv) = f.centre();
+            println!(
+                "peak {:.3} at ({:.1}, {:.1}): {:.1} px right, {:.1} px down of the centre",
+                peak.value,
+                peak.u,
+                peak.v,
+                peak.u - cu,
+                peak.v - cv
+            );
+            println!("{}", out.display());
+        }
         Command::Symmetry {
             demos,
             object,

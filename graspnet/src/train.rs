@@ -113,7 +113,10 @@ pub fn train(
         .with_epsilon(1e-8)
         .init();
     let bce = BinaryCrossEntropyLossConfig::new().with_logits(true).init(device);
-    let mut curve = Vec::new();
+    let mut curve = vec![CurvePoint {
+        iteration: 0,
+        accuracy: accuracy(&model, validation, Stream::Validation, 400, device),
+    }];
     let mut final_loss = f32::NAN;
     let model = std::thread::scope(|scope| {
         let mut model = model;

@@ -1,0 +1,175 @@
+//! Pictures: validation accuracy over training (like the paper's figure) and activation-map
+//! overlays on a frame (heatmap + the direction the servo would move).
+
+use crate::frame::Frame;
+use crate::map::{ActivationMap, Peak};
+use crate::model::STRIDE;
+use anyhow::Context;
+use plotters::prelude::*;
+use std::path::Path;
+
+const FONT_PATHS: [&str; 3] = [
+    "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
+    "/usr/share/fonts/dejavu/DejaVuSans.ttf",
+    "/usr/share/fonts/TTF/DejaVuSans.ttf",
+];
+
+/// plotters draws text with a font we hand it: the system's DejaVu Sans.
+fn register_font() -> anyhow::Result<()> {
+    static ONCE: std::sync::OnceLock<Result<(), String>> = std::sync::OnceLock::new();
+    ONCE.get_or_init(|| {
+        let bytes = FONT_PATHS
+            .iter()
+            .find_map(|p| std::fs::read(p).ok())
+            .ok_or_else(|| format!("no DejaVu Sans font at {FONT_PATHS:?} (Debian: fonts-dejavu-core)"))?;
+        let leaked: &'static [u8] = Box::leak(bytes.into_boxed_slice());
+        plotters::style::register_font("sans-serif", FontStyle::Normal, leaked)
+            .map_err(|_| "unreadable font".to_string())
+    })
+    .clone()
+    .map_err(anyhow::Error::msg)
+}
+
+/// One line per series: (label, [(iteration, accuracy)]).
+pub fn curves(path: &Path, title: &str, series: &[(String, Vec<(usize, f64)>)]) -> anyhow::Result<()> {
+    register_font()?;
+    let max_it = series
+        .iter()
+        .flat_map(|(_, s)| s.iter().map(|p| p.0))
+        .max()
+        .unwrap_or(1) as f64;
+    let min_acc = series
+        .iter()
+        .flat_map(|(_, s)| s.iter().map(|p| p.1))
+        .fold(1.0, f64::min)
+        .min(0.5);
+    let (w, h) = (800u32, 500u32);
+    let mut buffer = vec![255u8; (w * h * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut buffer, (w, h)).into_drawing_area();
+        root.fill(&WHITE)?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, ("sans-serif", 24))
+            .margin(16)
+            .x_label_area_size(40)
+            .y_label_area_size(56)
+            .build_cartesian_2d(0.0..max_it, min_acc..1.0)?;
+        chart
+            .configure_mesh()
+            .x_desc("iteration")
+            .y_desc("validation accuracy")
+            .label_style(("sans-serif", 15))
+            .draw()?;
+        let colours = [
+            RGBColor(31, 119, 180),
+            RGBColor(255, 127, 14),
+            RGBColor(44, 160, 44),
+            RGBColor(214, 39, 40),
+        ];
+        for (k, (label, points)) in series.iter().enumerate() {
+            let c = colours[k % colours.len()];
+            chart
+                .draw_series(LineSeries::new(
+                    points.iter().map(|&(i, a)| (i as f64, a)),
+                    c.stroke_width(2),
+                ))?
+                .label(label.as_str())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 15))
+            .draw()?;
+        root.present()?;
+    }
+    save(path, w, h, buffer)
+}
+
+fn save(path: &Path, w: u32, h: u32, buffer: Vec<u8>) -> anyhow::Result<()> {
+    let img = image::RgbImage::from_raw(w, h, buffer).expect("buffer of the image's size");
+    let tmp = path.with_extension("png.tmp");
+    img.save_with_format(&tmp, image::ImageFormat::Png)
+        .with_context(|| format!("writing {}", path.display()))?;
+    std::fs::rename(&tmp, path).with_context(|| format!("writing {}", path.display()))
+}
+
+/// Heat colour for a probability: dark blue through yellow to red.
+fn heat(p: f32) -> RGBColor {
+    let p = p.clamp(0.0, 1.0);
+    let stops = [
+        (0.0, (20.0, 20.0, 120.0)),
+        (0.5, (240.0, 220.0, 40.0)),
+        (1.0, (220.0, 30.0, 20.0)),
+    ];
+    let (a, b) = if p < 0.5 {
+        (stops[0], stops[1])
+    } else {
+        (stops[1], stops[2])
+    };
+    let t = (p - a.0) / (b.0 - a.0);
+    let mix = |x: f32, y: f32| (x + (y - x) * t) as u8;
+    RGBColor(mix(a.1.0, b.1.0), mix(a.1.1, b.1.1), mix(a.1.2, b.1.2))
+}
+
+/// The frame with the activation map laid over it (each cell a translucent square where its
+/// receptive field is centred), the peak marked, and an arrow from the image centre to it.
+pub fn overlay(
+    path: &Path,
+    frame: &Frame,
+    map: &ActivationMap,
+    peak: &Peak,
+    caption: &str,
+) -> anyhow::Result<()> {
+    register_font()?;
+    let (w, h) = (frame.width as u32, frame.height as u32);
+    let mut buffer = frame.to_rgb8().into_raw();
+    {
+        let root = BitMapBackend::with_buffer(&mut buffer, (w, h)).into_drawing_area();
+        let half = STRIDE as i32 / 2;
+        for i in 0..map.height {
+            for j in 0..map.width {
+                let (u, v) = ActivationMap::cell_centre(i, j);
+                let (u, v) = (u as i32, v as i32);
+                let p = map.at(i, j);
+                root.draw(&Rectangle::new(
+                    [(u - half, v - half), (u + half, v + half)],
+                    heat(p).mix(0.25 + 0.35 * p as f64).filled(),
+                ))?;
+            }
+        }
+        let centre = ((w as f32 - 1.0) / 2.0, (h as f32 - 1.0) / 2.0);
+        let (cx, cy) = (centre.0 as i32, centre.1 as i32);
+        let (px, py) = (peak.u as i32, peak.v as i32);
+        root.draw(&Cross::new((cx, cy), 8, WHITE.stroke_width(2)))?;
+        root.draw(&PathElement::new(vec![(cx, cy), (px, py)], WHITE.stroke_width(3)))?;
+        // arrow head
+        let (dx, dy) = ((peak.u - centre.0), (peak.v - centre.1));
+        let len = (dx * dx + dy * dy).sqrt().max(1e-3);
+        let (ux, uy) = (dx / len, dy / len);
+        let head = |s: f32| {
+            (
+                (peak.u - 14.0 * ux + s * 7.0 * uy) as i32,
+                (peak.v - 14.0 * uy - s * 7.0 * ux) as i32,
+            )
+        };
+        if len > 4.0 {
+            root.draw(&Polygon::new(
+                vec![(px, py), head(1.0), head(-1.0)],
+                WHITE.filled(),
+            ))?;
+        }
+        root.draw(&Circle::new((px, py), 6, RED.stroke_width(3)))?;
+        root.draw(&Text::new(
+            format!(
+                "{caption}  peak {:.2} at ({:.0}, {:.0})",
+                peak.value, peak.u, peak.v
+            ),
+            (8, 8),
+            ("sans-serif", 18).into_font().color(&WHITE),
+        ))?;
+        root.present()?;
+    }
+    save(path, w, h, buffer)
+}
