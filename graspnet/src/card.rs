@@ -44,11 +44,12 @@ pub fn paths(dir: &Path, object: &str) -> (PathBuf, PathBuf) {
     )
 }
 
-/// Writes the model, then its card, each atomically (temporary file + rename).
+/// Writes the model and its card: both reach the disk as temporary files before either is
+/// renamed into place, the card last.
 pub fn write(dir: &Path, card: &ModelCard, onnx: &[u8]) -> anyhow::Result<()> {
     let (onnx_path, card_path) = paths(dir, &card.object);
-    atomic::write(&onnx_path, onnx)?;
-    atomic::write(&card_path, serde_yaml::to_string(card)?.as_bytes())
+    let yaml = serde_yaml::to_string(card)?;
+    atomic::write_all(&[(&onnx_path, onnx), (&card_path, yaml.as_bytes())])
 }
 
 pub fn read(path: &Path) -> anyhow::Result<ModelCard> {

@@ -144,14 +144,14 @@ pub fn load_all(root: &Path) -> Result<Vec<Demo>, DemoError> {
     dirs.iter().map(|d| Demo::load(d)).collect()
 }
 
-/// Writes a demonstration folder; each file through a temporary name and a rename, so that a
-/// crash never leaves a half-written demonstration.
+/// Writes a demonstration folder, frame and demo.yaml staged together and demo.yaml renamed
+/// last, so that a crash or a full disk never leaves a half-written demonstration.
 pub fn save(dir: &Path, record: &DemoRecord, rgb: &image::RgbImage) -> anyhow::Result<()> {
-    std::fs::create_dir_all(dir)?;
-    let png = dir.join(&record.frame);
-    let tmp = png.with_extension("png.tmp");
-    rgb.save_with_format(&tmp, image::ImageFormat::Png)?;
-    std::fs::rename(&tmp, &png)?;
-    crate::atomic::write(&dir.join("demo.yaml"), serde_yaml::to_string(record)?.as_bytes())?;
-    Ok(())
+    let mut png = Vec::new();
+    rgb.write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)?;
+    let yaml = serde_yaml::to_string(record)?;
+    crate::atomic::write_all(&[
+        (&dir.join(&record.frame), &png),
+        (&dir.join("demo.yaml"), yaml.as_bytes()),
+    ])
 }

@@ -19,6 +19,7 @@ pub mod train;
 
 /// Goes into cache keys and model metadata: weights from another version are not reused.
 pub const VERSION: &str = env!("CARGO_PKG_VERSION");
+pub mod bench;
 pub mod card;
 pub mod eval;
 pub mod export;

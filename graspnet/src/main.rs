@@ -83,6 +83,15 @@ enum Command {
         #[arg(long)]
         out: PathBuf,
     },
+    /// Time training steps on a fixed batch (what `cargo xtask bench train` compares with PyTorch).
+    Bench {
+        #[arg(long, default_value_t = 512)]
+        steps: usize,
+        #[arg(long, default_value_t = 64)]
+        batch: usize,
+        #[arg(long, default_value_t = 20)]
+        warmup: usize,
+    },
     /// Show the rotations under which an object's demonstration looks the same.
     Symmetry {
         #[arg(long)]
@@ -168,6 +177,13 @@ fn main() -> anyhow::Result<()> {
     let cli = Cli::parse();
     let device = device(&cli.device)?;
     match cli.command {
+        Command::Bench { steps, batch, warmup } => {
+            let t = graspnet::bench::training_steps(&device, steps, batch, warmup);
+            println!(
+                "{}",
+                serde_json::json!({"framework": format!("burn 0.22 {}", cli.device), "median_ms": t.median_ms, "total_s": t.total_s})
+            );
+        }
         Command::Eval {
             demos,
             out,

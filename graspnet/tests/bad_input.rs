@@ -139,3 +139,61 @@ fn an_unwritable_destination_fails_naming_it_and_leaves_no_partial_model() {
         "partial files left: {left:?}"
     );
 }
+
+/// A full disk, as a process sees it: writes fail part way through a file. (`ulimit -f` makes
+/// every write past 24 KiB fail with EFBIG once SIGXFSZ is ignored; ENOSPC takes the same path.)
+#[test]
+fn a_full_disk_fails_naming_the_file_and_keeps_the_previous_model() {
+    let d = scratch("full");
+    let demos = d.join("demos");
+    copy_demo(&demos);
+    let models = d.join("models");
+    std::fs::create_dir_all(&models).unwrap();
+    for f in ["red_cube.onnx", "red_cube.yaml"] {
+        std::fs::write(models.join(f), format!("previous {f}")).unwrap();
+    }
+    let out = std::process::Command::new("bash")
+        .arg("-c")
+        .arg("trap '' XFSZ; ulimit -f 24; exec \"$@\"")
+        .arg("bash")
+        .arg(env!("CARGO_BIN_EXE_graspnet"))
+        .args([
+            "train",
+            "--object",
+            "red_cube",
+            "--recipe",
+            "single",
+            "--iterations",
+            "2",
+            "--no-test",
+        ])
+        .arg("--demos")
+        .arg(&demos)
+        .arg("--out")
+        .arg(&models)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "training onto a full disk must fail");
+    assert!(
+        stderr.contains("red_cube.onnx") && stderr.contains("cannot write"),
+        "the error should name the file and the cause: {stderr}"
+    );
+    for f in ["red_cube.onnx", "red_cube.yaml"] {
+        assert_eq!(
+            std::fs::read_to_string(models.join(f)).unwrap(),
+            format!("previous {f}"),
+            "{f} was replaced by a failed run"
+        );
+    }
+    let mut left: Vec<_> = std::fs::read_dir(&models)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .collect();
+    left.sort();
+    assert_eq!(
+        left,
+        ["red_cube.onnx", "red_cube.yaml"],
+        "temporary files left behind"
+    );
+}

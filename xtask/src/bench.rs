@@ -6,15 +6,20 @@ use crate::util::sh;
 use std::path::Path;
 use std::process::Command;
 
+mod train;
+
 #[derive(Clone, Copy, clap::ValueEnum)]
 pub enum Which {
     /// The simulated cell: physics, rendering, lockstep over zenoh.
     Sim,
+    /// GraspNet training (burn) against PyTorch CPU on the same network, batch and optimiser.
+    Train,
 }
 
 pub fn run(root: &Path, which: Which, seconds: f64) -> anyhow::Result<()> {
     match which {
         Which::Sim => sim(root, seconds),
+        Which::Train => train::run(root),
     }
 }
 

@@ -7,7 +7,7 @@
 use crate::util::{locked_version, output, sh};
 use anyhow::{Context, bail};
 use std::fs;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::Command;
 
 pub fn run(root: &Path) -> anyhow::Result<()> {
@@ -84,8 +84,9 @@ fn mujoco(root: &Path) -> anyhow::Result<()> {
     Ok(())
 }
 
+const TARGET: &str = "wasm32-wasip2";
+
 fn wasm_target() -> anyhow::Result<()> {
-    const TARGET: &str = "wasm32-wasip2";
     let installed = output(Command::new("rustup").args(["target", "list", "--installed"]))
         .context("rustup is needed to add the wasm32-wasip2 target")?;
     if installed.lines().any(|l| l.trim() == TARGET) {
@@ -101,17 +102,26 @@ fn venv(root: &Path) -> anyhow::Result<()> {
     if !requirements.contains(&format!("eclipse-zenoh=={zenoh}\n")) {
         bail!("xtask/requirements.txt must pin eclipse-zenoh=={zenoh}, the zenoh crate's version");
     }
-    let venv = root.join(".venv");
+    python_env(root, ".venv", "xtask/requirements.txt").map(drop)
+}
+
+/// A venv at `dir` (relative to the root) holding `requirements`; rebuilt only when that file
+/// changed since the last install. Returns the venv's python.
+pub fn python_env(root: &Path, dir: &str, requirements: &str) -> anyhow::Result<PathBuf> {
+    let wanted =
+        fs::read_to_string(root.join(requirements)).with_context(|| format!("reading {requirements}"))?;
+    let venv = root.join(dir);
+    let venv_python = venv.join("bin/python");
     let stamp = venv.join("cellhost-requirements.txt");
-    if fs::read_to_string(&stamp).ok().as_deref() == Some(requirements.as_str()) {
-        println!("setup: Python venv .venv up to date");
-        return Ok(());
+    if fs::read_to_string(&stamp).ok().as_deref() == Some(wanted.as_str()) {
+        println!("setup: Python venv {dir} up to date");
+        return Ok(venv_python);
     }
-    println!("setup: creating the Python venv .venv");
-    if !venv.join("bin/python").exists() {
+    println!("setup: creating the Python venv {dir} from {requirements}");
+    if !venv_python.exists() {
         sh(Command::new(python()).args(["-m", "venv"]).arg(&venv))?;
     }
-    sh(Command::new(venv.join("bin/python"))
+    sh(Command::new(&venv_python)
         .args([
             "-m",
             "pip",
@@ -120,7 +130,7 @@ fn venv(root: &Path) -> anyhow::Result<()> {
             "--disable-pip-version-check",
             "-r",
         ])
-        .arg(root.join("xtask/requirements.txt")))?;
-    fs::write(&stamp, requirements)?;
-    Ok(())
+        .arg(root.join(requirements)))?;
+    fs::write(&stamp, wanted)?;
+    Ok(venv_python)
 }
