@@ -50,6 +50,11 @@ poses:                            # named tool poses, pointing straight down
   bin_left: {xyz: [0.45, 0.42, 0.15], yaw_deg: 0}
   bin_right: {xyz: [0.45, -0.42, 0.15], yaw_deg: 0}
 
+plugins:                          # the sandbox of every vision plugin (docs/plugins.md)
+  memory_mb: 256                  # linear memory cap per instance
+  step_budget_ms: 100             # one step longer than this is cut off (a 30 Hz tick is 33)
+  configure_budget_ms: 10000      # instantiation + configure (parsing the model)
+
 blocks:
   - {id: block01, name: red_cube, shape: cube, color: red, size_mm: [40, 40, 40], lookalike: block02}
   - {id: block02, name: red_cuboid, shape: cuboid, color: red, size_mm: [40, 60, 30], lookalike: block01}

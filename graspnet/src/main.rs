@@ -64,10 +64,17 @@ enum Command {
         #[arg(long, default_value = "models")]
         out: PathBuf,
     },
-    /// Export a raw parameter file (.params, e.g. Reptile's cache) as a checked ONNX model.
+    /// Export a raw parameter file (.params, e.g. Reptile's cache), or without --params an
+    /// untrained network with seeded random weights (benchmarks), as a checked ONNX model.
     Export {
         #[arg(long)]
-        params: PathBuf,
+        params: Option<PathBuf>,
+        /// The `object` metadata of the exported model.
+        #[arg(long, default_value = "untrained")]
+        object: String,
+        /// Seed of the random weights (without --params).
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
         #[arg(long)]
         out: PathBuf,
     },
@@ -270,26 +277,41 @@ fn main() -> anyhow::Result<()> {
             );
             let _ = target;
         }
-        Command::Export { params, out } => {
-            let flat = graspnet::reptile::load_params(&params)?;
+        Command::Export {
+            params,
+            object,
+            seed,
+            out,
+        } => {
             let plain = burn::prelude::Device::flex();
+            plain.seed(seed);
             let model = graspnet::model::GraspNet::new(&plain);
-            anyhow::ensure!(
-                flat.len() == model.param_count(),
-                "{}: {} parameters, GraspNet has {}",
-                params.display(),
-                flat.len(),
-                model.param_count()
-            );
-            let model = model.with_flat(&flat);
+            let mut meta = graspnet::export::geometry_metadata();
+            meta.push(("object".into(), object));
+            let model = match &params {
+                Some(params) => {
+                    let flat = graspnet::reptile::load_params(params)?;
+                    anyhow::ensure!(
+                        flat.len() == model.param_count(),
+                        "{}: {} parameters, GraspNet has {}",
+                        params.display(),
+                        flat.len(),
+                        model.param_count()
+                    );
+                    meta.push(("source".into(), params.display().to_string()));
+                    model.with_flat(&flat)
+                }
+                None => {
+                    meta.push(("source".into(), format!("untrained, seed {seed}")));
+                    model
+                }
+            };
             let crop: Vec<f32> = (0..3 * 128 * 128)
                 .map(|i| ((i * 7919) % 1000) as f32 / 500.0 - 1.0)
                 .collect();
             let frame: Vec<f32> = (0..3 * 480 * 640)
                 .map(|i| ((i * 104_729) % 1000) as f32 / 500.0 - 1.0)
                 .collect();
-            let mut meta = graspnet::export::geometry_metadata();
-            meta.push(("source".into(), params.display().to_string()));
             let (onnx, diff) = graspnet::export::export_checked(&model, &meta, &crop, &frame, (480, 640))?;
             graspnet::atomic::write(&out, &onnx)?;
             println!("{} (tract agrees within {diff:.1e})", out.display());

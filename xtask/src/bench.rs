@@ -6,6 +6,7 @@ use crate::util::sh;
 use std::path::Path;
 use std::process::Command;
 
+mod perception;
 mod train;
 
 #[derive(Clone, Copy, clap::ValueEnum)]
@@ -14,12 +15,15 @@ pub enum Which {
     Sim,
     /// GraspNet training (burn) against PyTorch CPU on the same network, batch and optimiser.
     Train,
+    /// One vision-plugin step in wasmtime against ONNX Runtime on the nine-plane batch.
+    Perception,
 }
 
 pub fn run(root: &Path, which: Which, seconds: f64) -> anyhow::Result<()> {
     match which {
         Which::Sim => sim(root, seconds),
         Which::Train => train::run(root),
+        Which::Perception => perception::run(root),
     }
 }
 

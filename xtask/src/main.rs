@@ -36,7 +36,7 @@ enum Command {
     Fixtures,
     /// Run benchmarks and print their figures (see docs/benchmarks.md).
     Bench {
-        /// Which benchmark: `sim` or `train`.
+        /// Which benchmark: `sim`, `train` or `perception`.
         which: bench::Which,
         /// Simulated seconds per measurement.
         #[arg(long, default_value_t = 10.0)]

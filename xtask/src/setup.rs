@@ -3,6 +3,7 @@
 //! - libmujoco.so from the `mujoco` wheel on PyPI, at the version mujoco-rs wraps, in .deps/mujoco/lib
 //! - the wasm32-wasip2 rustup target (plugins)
 //! - a Python venv in .venv with the interop tools of xtask/requirements.txt
+//! - the vision plugins, built as wasm components (target/wasm32-wasip2/release/*.wasm)
 
 use crate::util::{locked_version, output, sh};
 use anyhow::{Context, bail};
@@ -14,7 +15,26 @@ pub fn run(root: &Path) -> anyhow::Result<()> {
     mujoco(root)?;
     wasm_target()?;
     venv(root)?;
-    Ok(())
+    plugins()
+}
+
+/// The plugin crates: the shipped plugins and the misbehaving ones the sandbox tests load.
+pub const PLUGINS: [&str; 4] = ["vision-grasp", "template-match", "misbehave", "wrong-world"];
+
+/// Builds every plugin as a component (cargo makes this a no-op when nothing changed), without
+/// debug info: the host loads them, nobody debugs them there, and tract's line tables alone
+/// made vision-grasp 92 MB.
+fn plugins() -> anyhow::Result<()> {
+    println!("setup: building the vision plugins for {TARGET}");
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let mut cmd = Command::new(cargo);
+    cmd.args(["build", "--quiet", "--release", "--target", TARGET])
+        .env("CARGO_PROFILE_RELEASE_DEBUG", "false")
+        .env("CARGO_PROFILE_RELEASE_STRIP", "debuginfo");
+    for p in PLUGINS {
+        cmd.args(["-p", p]);
+    }
+    sh(&mut cmd)
 }
 
 fn python() -> String {

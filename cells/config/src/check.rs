@@ -108,6 +108,20 @@ pub fn check(c: &CellConfig) -> Result<(), Problem> {
         return fail("gripper.default_force", "is larger than gripper.max_force");
     }
 
+    let pl = &c.plugins;
+    if pl.memory_mb < 16 {
+        return fail(
+            "plugins.memory_mb",
+            "must be at least 16 (a plugin needs room for a frame)",
+        );
+    }
+    if pl.step_budget_ms == 0 || pl.configure_budget_ms == 0 {
+        return fail(
+            "plugins",
+            "step_budget_ms and configure_budget_ms must be positive",
+        );
+    }
+
     if !c.poses.contains_key("home") {
         return fail("poses", "needs a `home` pose");
     }

@@ -30,6 +30,9 @@ pub struct CellConfig {
     pub poses: BTreeMap<String, NamedPose>,
     /// The objects of the cell, in id order.
     pub blocks: Vec<Block>,
+    /// Limits every vision plugin runs under (defaults when absent).
+    #[serde(default)]
+    pub plugins: PluginLimits,
     /// Present only for a simulated cell.
     #[serde(default)]
     pub sim: Option<SimConfig>,
@@ -123,6 +126,28 @@ pub struct Limits {
     pub stop_accel: f64,
     /// The arm stops when no twist arrived for this long while moving by twist.
     pub deadman_ms: u64,
+}
+
+/// The sandbox of a vision plugin (docs/plugins.md).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PluginLimits {
+    /// Cap on a plugin instance's linear memory, MiB.
+    pub memory_mb: u32,
+    /// Longest one `step` (or `activation`) may run before it is cut off, ms.
+    pub step_budget_ms: u64,
+    /// Longest instantiation plus `configure` may run, ms (a model is parsed then).
+    pub configure_budget_ms: u64,
+}
+
+impl Default for PluginLimits {
+    fn default() -> Self {
+        Self {
+            memory_mb: 256,
+            step_budget_ms: 100,
+            configure_budget_ms: 10_000,
+        }
+    }
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]

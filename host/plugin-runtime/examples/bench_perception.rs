@@ -1,0 +1,88 @@
+//! `cargo xtask bench perception`'s Rust side: tract native on the nine-plane batch, and one
+//! `step` of each plugin inside wasmtime on a 640x480 frame. One JSON line per measurement.
+//!
+//!     bench_perception MODEL.onnx DEMO_FRAME.png TARGET_DIR [RUNS]
+
+use plugin_runtime::{Frame, Limits, Runtime};
+use std::path::Path;
+use std::time::{Duration, Instant};
+use tract_onnx::prelude::*;
+
+fn median(mut t: Vec<f64>) -> f64 {
+    t.sort_by(f64::total_cmp);
+    t[t.len() / 2]
+}
+
+fn time(runs: usize, mut f: impl FnMut()) -> f64 {
+    f();
+    median(
+        (0..runs)
+            .map(|_| {
+                let t = Instant::now();
+                f();
+                t.elapsed().as_secs_f64() * 1e3
+            })
+            .collect(),
+    )
+}
+
+fn report(what: &str, ms: f64) {
+    println!("{}", serde_json::json!({"what": what, "median_ms": ms}));
+}
+
+fn main() -> anyhow::Result<()> {
+    let args: Vec<String> = std::env::args().collect();
+    anyhow::ensure!(
+        args.len() >= 4,
+        "usage: bench_perception MODEL.onnx DEMO_FRAME.png TARGET_DIR [RUNS]"
+    );
+    let (model, demo, target) = (Path::new(&args[1]), Path::new(&args[2]), Path::new(&args[3]));
+    let runs: usize = args.get(4).map_or(Ok(10), |r| r.parse())?;
+    let onnx = std::fs::read(model)?;
+
+    let plan = tract_onnx::onnx()
+        .model_for_read(&mut &onnx[..])?
+        .with_input_fact(0, f32::fact([9, 3, 480, 640]).into())?
+        .into_optimized()?
+        .into_runnable()?;
+    let x: Tensor = Tensor::from_shape(&[9, 3, 480, 640], &vec![0.1f32; 9 * 3 * 480 * 640])?;
+    report(
+        "tract native, 9 planes",
+        time(runs, || {
+            plan.run(tvec!(x.clone().into())).unwrap();
+        }),
+    );
+
+    let img = image::open(demo)?.to_rgb8();
+    let frame = Frame {
+        width: img.width(),
+        height: img.height(),
+        rgb: img.into_raw(),
+        stamp_ns: 0,
+    };
+    let runtime = Runtime::new(None)?;
+    let limits = Limits {
+        memory_bytes: 1 << 30,
+        call_budget: Duration::from_secs(30),
+        configure_budget: Duration::from_secs(120),
+    };
+    let plugins: [(&str, Vec<u8>); 2] = [
+        ("vision_grasp", onnx.clone()),
+        ("template_match", std::fs::read(demo)?),
+    ];
+    for (name, model) in plugins {
+        let loaded = runtime.load(&target.join(format!("wasm32-wasip2/release/{name}.wasm")))?;
+        let mut p = runtime.instantiate(&loaded, limits, &model, "")?;
+        let a = p.step(&frame)?;
+        report(
+            &format!(
+                "{name} step in wasmtime (translation + {} rotations)",
+                a.rotations_deg.len()
+            ),
+            time(runs, || {
+                p.step(&frame).unwrap();
+            }),
+        );
+    }
+    Ok(())
+}

@@ -1,0 +1,23 @@
+//! The host side of the vision-plugin contract (plugins/wit/vision.wit).
+//!
+//! One [`Runtime`] (a wasmtime Engine with epoch interruption, and a ticker) compiles plugin
+//! components, caching the compiled code on disk; each [`Plugin`] is one instance in its own
+//! Store with its own [`Limits`]. Every call is bounded in time and memory, and every answer is
+//! checked before the host acts on it: a plugin that traps, runs over budget, runs out of
+//! memory, or returns garbage yields a [`PluginError`] naming it and the reason, never a
+//! host crash. After such a failure the instance is spent; the host loads a fresh one.
+
+mod cache;
+mod check;
+mod error;
+mod plugin;
+mod runtime;
+mod state;
+mod swap;
+
+pub use error::PluginError;
+pub use plugin::Plugin;
+pub use runtime::{Limits, Loaded, Runtime};
+pub use swap::{HotPlugin, Source, SwapEvent};
+
+wasmtime::component::bindgen!({ path: "../../plugins/wit", world: "vision-plugin" });

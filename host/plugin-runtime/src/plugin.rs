@@ -1,0 +1,138 @@
+//! One plugin instance: its Store, its bindings, and calls bounded in time and memory.
+
+use crate::check;
+use crate::error::PluginError;
+use crate::runtime::{Limits, Loaded, TICK};
+use crate::state::State;
+use crate::{Action, Frame, Heatmap, VisionPlugin};
+use std::time::Duration;
+use wasmtime::{Engine, Store, Trap};
+
+pub struct Plugin {
+    name: String,
+    store: Store<State>,
+    bindings: VisionPlugin,
+    limits: Limits,
+    spent: bool,
+}
+
+impl Plugin {
+    pub(crate) fn new(
+        engine: &Engine,
+        loaded: &Loaded,
+        limits: Limits,
+        model: &[u8],
+        config: &str,
+    ) -> Result<Self, PluginError> {
+        let mut store = Store::new(engine, State::new(&loaded.name, limits.memory_bytes));
+        store.limiter(|s| &mut s.limiter);
+        store.set_epoch_deadline(ticks(limits.configure_budget));
+        let bindings = match loaded.pre.instantiate(&mut store) {
+            Ok(b) => b,
+            Err(e) => {
+                return Err(classify(
+                    &loaded.name,
+                    "instantiate",
+                    &store,
+                    limits.configure_budget,
+                    e,
+                ));
+            }
+        };
+        let mut plugin = Self {
+            name: loaded.name.clone(),
+            store,
+            bindings,
+            limits,
+            spent: false,
+        };
+        let budget = limits.configure_budget;
+        plugin.call("configure", budget, |b, s| b.call_configure(s, model, config))?;
+        Ok(plugin)
+    }
+
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// One control tick. The action is checked (finite, in range) before it is returned.
+    pub fn step(&mut self, frame: &Frame) -> Result<Action, PluginError> {
+        let action = self.call("step", self.limits.call_budget, |b, s| b.call_step(s, frame))?;
+        check::action(&action, frame).map_err(|message| self.garbage("step", message))?;
+        Ok(action)
+    }
+
+    pub fn activation(&mut self, frame: &Frame) -> Result<Heatmap, PluginError> {
+        let map = self.call("activation", self.limits.call_budget, |b, s| {
+            b.call_activation(s, frame)
+        })?;
+        check::heatmap(&map).map_err(|message| self.garbage("activation", message))?;
+        Ok(map)
+    }
+
+    fn garbage(&mut self, call: &'static str, message: String) -> PluginError {
+        self.spent = true;
+        PluginError::Garbage {
+            plugin: self.name.clone(),
+            call,
+            message,
+        }
+    }
+
+    fn call<R>(
+        &mut self,
+        call: &'static str,
+        budget: Duration,
+        f: impl FnOnce(&VisionPlugin, &mut Store<State>) -> wasmtime::Result<Result<R, String>>,
+    ) -> Result<R, PluginError> {
+        if self.spent {
+            return Err(PluginError::Spent {
+                plugin: self.name.clone(),
+            });
+        }
+        self.store.set_epoch_deadline(ticks(budget));
+        match f(&self.bindings, &mut self.store) {
+            Ok(Ok(r)) => Ok(r),
+            // The plugin's own error: the instance is fine, the call failed.
+            Ok(Err(message)) => Err(PluginError::Failed {
+                plugin: self.name.clone(),
+                call,
+                message,
+            }),
+            Err(e) => {
+                self.spent = true;
+                Err(classify(&self.name, call, &self.store, budget, e))
+            }
+        }
+    }
+}
+
+/// +1: the deadline is counted in whole ticks from the current one, which has partly passed.
+fn ticks(budget: Duration) -> u64 {
+    (budget.as_micros() / TICK.as_micros()).max(1) as u64 + 1
+}
+
+fn classify(
+    plugin: &str,
+    call: &'static str,
+    store: &Store<State>,
+    budget: Duration,
+    e: wasmtime::Error,
+) -> PluginError {
+    let plugin = plugin.to_string();
+    if e.downcast_ref::<Trap>() == Some(&Trap::Interrupt) {
+        return PluginError::OverBudget { plugin, call, budget };
+    }
+    if store.data().limiter.denied {
+        return PluginError::OutOfMemory {
+            plugin,
+            call,
+            limit: store.data().limiter.limit,
+        };
+    }
+    PluginError::Trap {
+        plugin,
+        call,
+        message: format!("{e:#}"),
+    }
+}

@@ -1,0 +1,89 @@
+//! What a plugin's Store holds: an empty WASI context (no preopened folders, no environment,
+//! no arguments, no network, no inherited stdio), the memory limiter, and the plugin's name for
+//! its log lines.
+
+use crate::cellhost::vision::types::Level;
+use wasmtime::ResourceLimiter;
+use wasmtime::component::ResourceTable;
+use wasmtime_wasi::{WasiCtx, WasiCtxView, WasiView};
+
+pub struct State {
+    pub name: String,
+    pub wasi: WasiCtx,
+    pub table: ResourceTable,
+    pub limiter: MemoryCap,
+}
+
+impl State {
+    pub fn new(name: &str, memory_bytes: usize) -> Self {
+        Self {
+            name: name.to_string(),
+            // Nothing allowed: the builder starts with no preopens, env or args; sockets are
+            // refused explicitly.
+            wasi: wasmtime_wasi::WasiCtxBuilder::new()
+                .allow_tcp(false)
+                .allow_udp(false)
+                .allow_ip_name_lookup(false)
+                .build(),
+            table: ResourceTable::new(),
+            limiter: MemoryCap {
+                limit: memory_bytes,
+                denied: false,
+            },
+        }
+    }
+}
+
+impl WasiView for State {
+    fn ctx(&mut self) -> WasiCtxView<'_> {
+        WasiCtxView {
+            ctx: &mut self.wasi,
+            table: &mut self.table,
+        }
+    }
+}
+
+/// Caps linear memory and remembers a refusal, so that the trap that follows (a Rust guest
+/// aborts when allocation fails) is reported as what it is.
+pub struct MemoryCap {
+    pub limit: usize,
+    pub denied: bool,
+}
+
+impl ResourceLimiter for MemoryCap {
+    fn memory_growing(
+        &mut self,
+        _current: usize,
+        desired: usize,
+        _maximum: Option<usize>,
+    ) -> wasmtime::Result<bool> {
+        let ok = desired <= self.limit;
+        self.denied |= !ok;
+        Ok(ok)
+    }
+
+    fn table_growing(
+        &mut self,
+        _current: usize,
+        desired: usize,
+        _maximum: Option<usize>,
+    ) -> wasmtime::Result<bool> {
+        Ok(desired <= 100_000)
+    }
+}
+
+/// The `log` import: plugin messages go to the host's log under the plugin's name, cut to a
+/// sane length so a plugin cannot flood it with one call.
+impl crate::VisionPluginImports for State {
+    fn log(&mut self, level: Level, message: String) {
+        let message: String = message.chars().take(500).collect();
+        match level {
+            Level::Debug => tracing::debug!(plugin = %self.name, "{message}"),
+            Level::Info => tracing::info!(plugin = %self.name, "{message}"),
+            Level::Warn => tracing::warn!(plugin = %self.name, "{message}"),
+        }
+    }
+}
+
+/// The `types` interface declares no functions; bindgen still asks for its (empty) host side.
+impl crate::cellhost::vision::types::Host for State {}

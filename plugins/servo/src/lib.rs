@@ -1,0 +1,208 @@
+//! The paper's visual-servo controller, independent of how a plugin scores a view.
+//!
+//! A plugin scores the frame under a set of candidate rotations (the unrotated view first) and
+//! hands this module, per rotation, its best score and where in the image it lies. The
+//! controller then decides:
+//! - not seen: every score is below the confidence floor (do not chase noise);
+//! - the rotation: the unrotated view wins unless another beats it by `hysteresis` (so the
+//!   decision does not flip between two near-equal views every tick);
+//! - the direction: from the image centre to the winner's peak;
+//! - aligned: the peak within `tolerance_px` of the centre and the unrotated view winning.
+
+use serde::Deserialize;
+
+/// Settings a plugin reads from its configure string; every field has the paper's default.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ServoConfig {
+    /// Candidate rotations from -max to +max, degrees.
+    pub rotation_max_deg: f32,
+    pub rotation_step_deg: f32,
+    /// Below this score the target counts as not seen.
+    pub confidence_floor: f32,
+    /// A rotated view must beat the unrotated one by this much to win.
+    pub hysteresis: f32,
+    /// Centred means the peak is this close to the image centre, pixels.
+    pub tolerance_px: f32,
+}
+
+impl Default for ServoConfig {
+    fn default() -> Self {
+        Self {
+            rotation_max_deg: 50.0,
+            rotation_step_deg: 10.0,
+            confidence_floor: 0.5,
+            hysteresis: 0.02,
+            tolerance_px: 6.0,
+        }
+    }
+}
+
+impl ServoConfig {
+    /// The candidate rotations, the unrotated view first.
+    pub fn rotations(&self) -> Vec<f32> {
+        let mut r = vec![0.0];
+        if self.rotation_step_deg > 0.0 {
+            let n = (self.rotation_max_deg / self.rotation_step_deg).floor() as i32;
+            for k in 1..=n {
+                let a = k as f32 * self.rotation_step_deg;
+                r.extend([-a, a]);
+            }
+        }
+        r
+    }
+
+    pub fn check(&self) -> Result<(), String> {
+        let finite = [
+            self.rotation_max_deg,
+            self.rotation_step_deg,
+            self.confidence_floor,
+            self.hysteresis,
+            self.tolerance_px,
+        ]
+        .iter()
+        .all(|v| v.is_finite());
+        if !finite {
+            return Err("servo settings must be finite numbers".into());
+        }
+        if !(0.0..=180.0).contains(&self.rotation_max_deg) || self.rotation_step_deg < 0.0 {
+            return Err(format!(
+                "rotation_max_deg must be in 0..180 and rotation_step_deg >= 0, found {} and {}",
+                self.rotation_max_deg, self.rotation_step_deg
+            ));
+        }
+        if self.rotation_max_deg > 0.0 && self.rotation_step_deg == 0.0 {
+            return Err("rotation_step_deg must be > 0 when rotation_max_deg is".into());
+        }
+        if self.tolerance_px <= 0.0 || self.hysteresis < 0.0 {
+            return Err("tolerance_px must be > 0 and hysteresis >= 0".into());
+        }
+        Ok(())
+    }
+}
+
+/// One candidate rotation's best score and where it lies in the image (pixels).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Candidate {
+    pub rotation_deg: f32,
+    pub score: f32,
+    pub u: f32,
+    pub v: f32,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Decision {
+    pub seen: bool,
+    pub du: f32,
+    pub dv: f32,
+    pub yaw_deg: f32,
+    pub aligned: bool,
+    pub score: f32,
+    pub winner: usize,
+}
+
+/// Decides from the candidates (the unrotated one first) in an image of `width` x `height`.
+pub fn decide(config: &ServoConfig, candidates: &[Candidate], width: u32, height: u32) -> Decision {
+    let not_seen = Decision {
+        seen: false,
+        du: 0.0,
+        dv: 0.0,
+        yaw_deg: 0.0,
+        aligned: false,
+        score: candidates.iter().map(|c| c.score).fold(0.0, f32::max),
+        winner: 0,
+    };
+    let Some(unrotated) = candidates.first() else {
+        return not_seen;
+    };
+    let (best, _) = candidates.iter().enumerate().skip(1).fold(
+        (0, unrotated.score + config.hysteresis),
+        |(bi, bs), (i, c)| {
+            if c.score > bs { (i, c.score) } else { (bi, bs) }
+        },
+    );
+    let w = &candidates[best];
+    if w.score < config.confidence_floor {
+        return not_seen;
+    }
+    // The image centre of a W-pixel axis is (W - 1) / 2 in pixel-centre coordinates.
+    let du = w.u - (width as f32 - 1.0) / 2.0;
+    let dv = w.v - (height as f32 - 1.0) / 2.0;
+    let centred = du.hypot(dv) <= config.tolerance_px;
+    Decision {
+        seen: true,
+        du,
+        dv,
+        yaw_deg: w.rotation_deg,
+        aligned: centred && best == 0,
+        score: w.score,
+        winner: best,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn c(rotation_deg: f32, score: f32, u: f32, v: f32) -> Candidate {
+        Candidate {
+            rotation_deg,
+            score,
+            u,
+            v,
+        }
+    }
+
+    #[test]
+    fn rotations_start_unrotated_and_cover_the_range() {
+        let r = ServoConfig::default().rotations();
+        assert_eq!(r.len(), 11);
+        assert_eq!(r[0], 0.0);
+        assert!(r.contains(&-50.0) && r.contains(&50.0));
+    }
+
+    #[test]
+    fn a_centred_unrotated_target_is_aligned() {
+        let d = decide(
+            &ServoConfig::default(),
+            &[c(0.0, 0.9, 321.0, 240.0), c(10.0, 0.7, 0.0, 0.0)],
+            640,
+            480,
+        );
+        assert!(d.seen && d.aligned);
+        assert_eq!((d.du, d.dv), (1.5, 0.5));
+    }
+
+    #[test]
+    fn a_rotated_view_wins_only_past_the_hysteresis() {
+        let cfg = ServoConfig::default();
+        let close = [c(0.0, 0.80, 319.5, 239.5), c(10.0, 0.81, 319.5, 239.5)];
+        assert_eq!(decide(&cfg, &close, 640, 480).winner, 0);
+        let clear = [c(0.0, 0.80, 319.5, 239.5), c(10.0, 0.85, 300.0, 239.5)];
+        let d = decide(&cfg, &clear, 640, 480);
+        assert_eq!((d.winner, d.yaw_deg, d.aligned), (1, 10.0, false));
+        assert_eq!(d.du, -19.5);
+    }
+
+    #[test]
+    fn below_the_floor_nothing_is_seen() {
+        let d = decide(
+            &ServoConfig::default(),
+            &[c(0.0, 0.3, 10.0, 10.0), c(10.0, 0.4, 0.0, 0.0)],
+            640,
+            480,
+        );
+        assert!(!d.seen && !d.aligned);
+        assert_eq!((d.du, d.dv, d.yaw_deg), (0.0, 0.0, 0.0));
+    }
+
+    #[test]
+    fn bad_settings_are_refused() {
+        let bad = ServoConfig {
+            tolerance_px: f32::NAN,
+            ..Default::default()
+        };
+        assert!(bad.check().is_err());
+        assert!(ServoConfig::default().check().is_ok());
+    }
+}

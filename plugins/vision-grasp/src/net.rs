@@ -1,0 +1,61 @@
+//! GraspNet on tract: the model read once, optimised plans for concrete shapes (a whole frame,
+//! a batch of rotated crops) made on first use and kept.
+
+use crate::meta::ModelMeta;
+use std::collections::HashMap;
+use std::sync::Arc;
+use tract_onnx::prelude::*;
+
+pub struct Net {
+    pub meta: ModelMeta,
+    model: InferenceModel,
+    /// Plans by input shape [n, 3, h, w].
+    plans: HashMap<[usize; 4], Arc<TypedRunnableModel>>,
+}
+
+impl Net {
+    pub fn from_onnx(bytes: &[u8]) -> Result<Self, String> {
+        let onnx = tract_onnx::onnx();
+        let proto = onnx
+            .proto_model_for_read(&mut &bytes[..])
+            .map_err(|e| format!("model: not an ONNX file: {e}"))?;
+        let props: HashMap<String, String> = proto
+            .metadata_props
+            .iter()
+            .map(|p| (p.key.clone(), p.value.clone()))
+            .collect();
+        let meta = ModelMeta::from_props(&props).map_err(|e| format!("model: {e}"))?;
+        let model = onnx
+            .model_for_proto_model(&proto)
+            .map_err(|e| format!("model: tract cannot load it: {e}"))?;
+        Ok(Self {
+            meta,
+            model,
+            plans: HashMap::new(),
+        })
+    }
+
+    /// The activation map(s) of `input` (`shape` [n, 3, h, w], normalised): n maps of
+    /// (rows, columns) row-major.
+    pub fn run(&mut self, input: &[f32], shape: [usize; 4]) -> Result<(Vec<f32>, usize, usize), String> {
+        if !self.plans.contains_key(&shape) {
+            let plan = self
+                .model
+                .clone()
+                .with_input_fact(0, f32::fact(shape).into())
+                .and_then(|m| m.into_optimized())
+                .and_then(|m| m.into_runnable())
+                .map_err(|e| format!("model: cannot plan for input {shape:?}: {e}"))?;
+            self.plans.insert(shape, plan);
+        }
+        let plan = &self.plans[&shape];
+        let x = Tensor::from_shape(&shape, input).map_err(|e| e.to_string())?;
+        let out = plan
+            .run(tvec!(x.into()))
+            .map_err(|e| format!("inference failed: {e}"))?;
+        let out = out[0].to_plain_array_view::<f32>().map_err(|e| e.to_string())?;
+        let dims = out.shape().to_vec();
+        let (rows, cols) = (dims[dims.len() - 2], dims[dims.len() - 1]);
+        Ok((out.iter().copied().collect(), rows, cols))
+    }
+}
