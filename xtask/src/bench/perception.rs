@@ -32,7 +32,7 @@ pub fn run(root: &Path) -> anyhow::Result<()> {
             .arg(&model),
     )?;
     rows.extend(lines(
-        Command::new(root.join("target/release/examples/bench_perception"))
+        Command::new(root.join("target/release/perception-bench"))
             .arg(&model)
             .arg(&frame)
             .arg(root.join("target")),

@@ -1,7 +1,7 @@
 //! `cargo xtask bench perception`'s Rust side: tract native on the nine-plane batch, and one
 //! `step` of each plugin inside wasmtime on a 640x480 frame. One JSON line per measurement.
 //!
-//!     bench_perception MODEL.onnx DEMO_FRAME.png TARGET_DIR [RUNS]
+//!     perception-bench MODEL.onnx DEMO_FRAME.png TARGET_DIR [RUNS]
 
 use plugin_runtime::{Frame, Limits, Runtime};
 use std::path::Path;
@@ -34,7 +34,7 @@ fn main() -> anyhow::Result<()> {
     let args: Vec<String> = std::env::args().collect();
     anyhow::ensure!(
         args.len() >= 4,
-        "usage: bench_perception MODEL.onnx DEMO_FRAME.png TARGET_DIR [RUNS]"
+        "usage: perception-bench MODEL.onnx DEMO_FRAME.png TARGET_DIR [RUNS]"
     );
     let (model, demo, target) = (Path::new(&args[1]), Path::new(&args[2]), Path::new(&args[3]));
     let runs: usize = args.get(4).map_or(Ok(10), |r| r.parse())?;
