@@ -10,14 +10,7 @@ use std::process::Command;
 
 pub fn run(root: &Path) -> anyhow::Result<()> {
     cargo(&["build", "--release", "-p", "graspnet", "--bin", "graspnet"])?;
-    cargo(&[
-        "build",
-        "--release",
-        "-p",
-        "plugin-runtime",
-        "--example",
-        "bench_perception",
-    ])?;
+    cargo(&["build", "--release", "-p", "perception-bench"])?;
     let dir = root.join("runs/bench-perception");
     std::fs::create_dir_all(&dir)?;
     let model = dir.join("untrained.onnx");
