@@ -5,6 +5,7 @@
 //! pixel normalisation, the object); `config` is YAML or JSON with the servo settings
 //! (`vision_servo::ServoConfig`), empty for the defaults.
 
+pub mod dense;
 pub mod grasp;
 pub mod meta;
 pub mod net;

@@ -1,5 +1,6 @@
-//! GraspNet on tract: the model read once, optimised plans for concrete shapes (a whole frame,
-//! a batch of rotated crops) made on first use and kept.
+//! GraspNet on tract: the model read once (its map made twice as dense, `dense`), optimised
+//! plans for concrete shapes (a whole frame, a batch of tracking windows) made on first use and
+//! kept.
 
 use crate::meta::ModelMeta;
 use std::collections::HashMap;
@@ -16,7 +17,7 @@ pub struct Net {
 impl Net {
     pub fn from_onnx(bytes: &[u8]) -> Result<Self, String> {
         let onnx = tract_onnx::onnx();
-        let proto = onnx
+        let mut proto = onnx
             .proto_model_for_read(&mut &bytes[..])
             .map_err(|e| format!("model: not an ONNX file: {e}"))?;
         let props: HashMap<String, String> = proto
@@ -24,7 +25,10 @@ impl Net {
             .iter()
             .map(|p| (p.key.clone(), p.value.clone()))
             .collect();
-        let meta = ModelMeta::from_props(&props).map_err(|e| format!("model: {e}"))?;
+        let mut meta = ModelMeta::from_props(&props).map_err(|e| format!("model: {e}"))?;
+        if let Some(graph) = proto.graph.as_mut() {
+            meta.stride /= crate::dense::densify(graph) as f32;
+        }
         let model = onnx
             .model_for_proto_model(&proto)
             .map_err(|e| format!("model: tract cannot load it: {e}"))?;
