@@ -40,16 +40,30 @@ fn main() -> anyhow::Result<()> {
     let runs: usize = args.get(4).map_or(Ok(10), |r| r.parse())?;
     let onnx = std::fs::read(model)?;
 
-    let plan = tract_onnx::onnx()
-        .model_for_read(&mut &onnx[..])?
-        .with_input_fact(0, f32::fact([9, 3, 480, 640]).into())?
-        .into_optimized()?
-        .into_runnable()?;
-    let x: Tensor = Tensor::from_shape(&[9, 3, 480, 640], &vec![0.1f32; 9 * 3 * 480 * 640])?;
+    // As a batch (the reference's shape) and one plane at a time: tract 0.23 runs a batch of n
+    // several times slower than n single runs.
+    let planned = |n: usize| {
+        tract_onnx::onnx()
+            .model_for_read(&mut &onnx[..])?
+            .with_input_fact(0, f32::fact([n, 3, 480, 640]).into())?
+            .into_optimized()?
+            .into_runnable()
+    };
+    let (batch, single) = (planned(9)?, planned(1)?);
+    let plane = |n: usize| Tensor::from_shape(&[n, 3, 480, 640], &vec![0.1f32; n * 3 * 480 * 640]);
+    let (x9, x1) = (plane(9)?, plane(1)?);
     report(
-        "tract native, 9 planes",
+        "tract native, 9 planes as a batch",
         time(runs, || {
-            plan.run(tvec!(x.clone().into())).unwrap();
+            batch.run(tvec!(x9.clone().into())).unwrap();
+        }),
+    );
+    report(
+        "tract native, 9 planes one by one",
+        time(runs, || {
+            for _ in 0..9 {
+                single.run(tvec!(x1.clone().into())).unwrap();
+            }
         }),
     );
 
@@ -66,17 +80,35 @@ fn main() -> anyhow::Result<()> {
         call_budget: Duration::from_secs(30),
         configure_budget: Duration::from_secs(120),
     };
-    let plugins: [(&str, Vec<u8>); 2] = [
-        ("vision_grasp", onnx.clone()),
-        ("template_match", std::fs::read(demo)?),
+    // The untrained model's scores hover near 0.5: a floor of 0 makes it "see" the target, so
+    // that the tracking steps are what is timed.
+    let runs_of: [(&str, Vec<u8>, &str, &str); 3] = [
+        (
+            "vision_grasp",
+            onnx.clone(),
+            "track_radius_px: 0\nconfidence_floor: 0",
+            "whole frame",
+        ),
+        ("vision_grasp", onnx.clone(), "confidence_floor: 0", "tracking"),
+        (
+            "template_match",
+            std::fs::read(demo)?,
+            "confidence_floor: 0",
+            "whole frame",
+        ),
     ];
-    for (name, model) in plugins {
+    for (name, model, config, how) in runs_of {
         let loaded = runtime.load(&target.join(format!("wasm32-wasip2/release/{name}.wasm")))?;
-        let mut p = runtime.instantiate(&loaded, limits, &model, "")?;
+        let mut p = runtime.instantiate(&loaded, limits, &model, config)?;
+        let first = Instant::now();
         let a = p.step(&frame)?;
+        let first = first.elapsed().as_secs_f64() * 1e3;
+        if how == "tracking" {
+            report(&format!("{name} first step (whole search, then a window)"), first);
+        }
         report(
             &format!(
-                "{name} step in wasmtime (translation + {} rotations)",
+                "{name} step in wasmtime, {how} ({} rotations)",
                 a.rotations_deg.len()
             ),
             time(runs, || {

@@ -8,6 +8,11 @@
 //!   decision does not flip between two near-equal views every tick);
 //! - the direction: from the image centre to the winner's peak;
 //! - aligned: the peak within `tolerance_px` of the centre and the unrotated view winning.
+//!
+//! Once the target is seen, a plugin may track it: score only a window around the last
+//! sighting (`track_radius_px`) and only the unrotated view and the rotations next to the last
+//! winner (`tracking_rotations`), since between two frames the target moves a few pixels and
+//! turns a few degrees. It goes back to the whole frame and every rotation when it loses it.
 
 use serde::Deserialize;
 
@@ -24,6 +29,9 @@ pub struct ServoConfig {
     pub hysteresis: f32,
     /// Centred means the peak is this close to the image centre, pixels.
     pub tolerance_px: f32,
+    /// A tracking plugin searches this far around the last sighting, pixels; 0: the whole
+    /// frame at every step.
+    pub track_radius_px: f32,
 }
 
 impl Default for ServoConfig {
@@ -34,6 +42,7 @@ impl Default for ServoConfig {
             confidence_floor: 0.5,
             hysteresis: 0.02,
             tolerance_px: 6.0,
+            track_radius_px: 24.0,
         }
     }
 }
@@ -52,6 +61,20 @@ impl ServoConfig {
         r
     }
 
+    /// While tracking a target last seen turned `last_deg`: the unrotated view first, then the
+    /// candidate rotations one step either side of `last_deg` (and `last_deg` itself).
+    pub fn tracking_rotations(&self, last_deg: f32) -> Vec<f32> {
+        let near = self.rotation_step_deg * 1.001;
+        let mut r = vec![0.0];
+        r.extend(
+            self.rotations()
+                .into_iter()
+                .skip(1)
+                .filter(|a| (a - last_deg).abs() <= near),
+        );
+        r
+    }
+
     pub fn check(&self) -> Result<(), String> {
         let finite = [
             self.rotation_max_deg,
@@ -59,6 +82,7 @@ impl ServoConfig {
             self.confidence_floor,
             self.hysteresis,
             self.tolerance_px,
+            self.track_radius_px,
         ]
         .iter()
         .all(|v| v.is_finite());
@@ -74,8 +98,8 @@ impl ServoConfig {
         if self.rotation_max_deg > 0.0 && self.rotation_step_deg == 0.0 {
             return Err("rotation_step_deg must be > 0 when rotation_max_deg is".into());
         }
-        if self.tolerance_px <= 0.0 || self.hysteresis < 0.0 {
-            return Err("tolerance_px must be > 0 and hysteresis >= 0".into());
+        if self.tolerance_px <= 0.0 || self.hysteresis < 0.0 || self.track_radius_px < 0.0 {
+            return Err("tolerance_px must be > 0, hysteresis and track_radius_px >= 0".into());
         }
         Ok(())
     }
@@ -159,6 +183,19 @@ mod tests {
         assert_eq!(r.len(), 11);
         assert_eq!(r[0], 0.0);
         assert!(r.contains(&-50.0) && r.contains(&50.0));
+    }
+
+    #[test]
+    fn tracking_keeps_the_unrotated_view_and_the_last_winners_neighbours() {
+        let cfg = ServoConfig::default();
+        assert_eq!(cfg.tracking_rotations(0.0), [0.0, -10.0, 10.0]);
+        assert_eq!(cfg.tracking_rotations(30.0), [0.0, 20.0, 30.0, 40.0]);
+        assert_eq!(cfg.tracking_rotations(-50.0), [0.0, -40.0, -50.0]);
+        let fixed = ServoConfig {
+            rotation_max_deg: 0.0,
+            ..Default::default()
+        };
+        assert_eq!(fixed.tracking_rotations(0.0), [0.0]);
     }
 
     #[test]

@@ -3,16 +3,25 @@
 //! says where the object is (its map cell, mapped back into the frame) and how it is turned
 //! (the rotation whose map it is in). GraspNet is trained to answer only within a few degrees
 //! of the demonstrated orientation, so every candidate rotation needs its own map.
+//!
+//! That whole search runs when the target is not being tracked. Once seen, a step scores only
+//! a window around the last sighting (its centre cell on it), turned by the unrotated view and
+//! the rotations next to the last winner (`ServoConfig::tracking_rotations`): a few small
+//! windows instead of eleven whole frames. A step that loses the target searches
+//! the whole frame again, at once; so does one just after the whole search, to place the first
+//! window exactly. Same frames in the same order, same actions.
 
 use crate::meta::ModelMeta;
 use crate::net::Net;
-use crate::pixels::Planes;
+use crate::pixels::{Pixels, Window};
 use vision_servo::{Candidate, Decision, ServoConfig, decide};
 
 pub struct Grasp {
     net: Net,
     servo: ServoConfig,
     rotations: Vec<f32>,
+    /// The last sighting: where (frame pixels) and how turned.
+    track: Option<Candidate>,
 }
 
 /// A step's outcome: the controller's decision, the candidate rotations, the winner's index.
@@ -20,6 +29,7 @@ pub struct Outcome {
     pub decision: Decision,
     pub rotations: Vec<f32>,
     pub winner: usize,
+    candidates: Vec<Candidate>,
 }
 
 impl Grasp {
@@ -40,6 +50,7 @@ impl Grasp {
             net,
             servo,
             rotations,
+            track: None,
         })
     }
 
@@ -54,44 +65,130 @@ impl Grasp {
         height: usize,
         rgb: &[u8],
     ) -> Result<(Vec<f32>, usize, usize), String> {
-        let planes = Planes::new(&self.net.meta, width, height, rgb)?;
+        let planes = Pixels::new(&self.net.meta, width, height, rgb)?.planes();
         self.net.run(&planes.data, [1, 3, height, width])
     }
 
     pub fn step(&mut self, width: usize, height: usize, rgb: &[u8]) -> Result<Outcome, String> {
-        let planes = Planes::new(&self.net.meta, width, height, rgb)?;
-        let (rx, ry) = ((width as f32 - 1.0) / 2.0, (height as f32 - 1.0) / 2.0);
-        let (offset, stride) = (self.net.meta.offset, self.net.meta.stride);
+        let planes = Pixels::new(&self.net.meta, width, height, rgb)?;
+        let tracking = self.servo.track_radius_px > 0.0;
+        if let Some(last) = self.track.take() {
+            let o = self.around(&planes, last)?;
+            if o.decision.seen {
+                self.track = Some(o.candidates[o.winner]);
+                return Ok(o);
+            }
+        }
+        let whole = self.whole(&planes)?;
+        if !(tracking && whole.decision.seen) {
+            return Ok(whole);
+        }
+        let refined = self.around(&planes, whole.candidates[whole.winner])?;
+        if !refined.decision.seen {
+            return Ok(whole);
+        }
+        self.track = Some(refined.candidates[refined.winner]);
+        Ok(refined)
+    }
+
+    /// Every rotation of the whole frame, turned about its centre.
+    fn whole(&mut self, planes: &Pixels) -> Result<Outcome, String> {
+        let (w, h) = (planes.width, planes.height);
+        let centre = ((w as f32 - 1.0) / 2.0, (h as f32 - 1.0) / 2.0);
         let mut candidates = Vec::with_capacity(self.rotations.len());
+        let unrotated = planes.planes();
         let mut turned = Vec::new();
         for &deg in &self.rotations {
             let input = if deg == 0.0 {
-                &planes.data
+                &unrotated.data
             } else {
                 turned.clear();
-                planes.window_into(width, height, (rx, ry), rx, ry, deg, &mut turned);
+                let window = Window {
+                    size: (w, h),
+                    reference: centre,
+                    at: centre,
+                    deg,
+                };
+                unrotated.window_into(&window, &mut turned);
                 &turned
             };
-            let (map, rows, cols) = self.net.run(input, [1, 3, height, width])?;
-            let (i, j) = peak(&map, rows, cols);
-            let score = map.iter().copied().fold(0.0, f32::max);
-            // The peak cell's pixel in the turned frame, then where that pixel is in the frame.
-            let (dx, dy) = (offset + stride * j - rx, offset + stride * i - ry);
-            let (s, c) = deg.to_radians().sin_cos();
-            let (u, v) = (rx + c * dx + s * dy, ry - s * dx + c * dy);
-            candidates.push(Candidate {
-                rotation_deg: deg,
-                score,
-                u,
-                v,
-            });
+            let (map, rows, cols) = self.net.run(input, [1, 3, h, w])?;
+            candidates.push(self.candidate(&map, rows, cols, centre, centre, deg));
         }
-        let decision = decide(&self.servo, &candidates, width as u32, height as u32);
-        Ok(Outcome {
+        Ok(self.decide(planes, candidates))
+    }
+
+    /// The tracking rotations of a window around the last sighting.
+    fn around(&mut self, planes: &Pixels, last: Candidate) -> Result<Outcome, String> {
+        let m = &self.net.meta;
+        let cells = (self.servo.track_radius_px / m.stride).ceil().max(1.0);
+        let side = m.crop_size + 2 * (cells * m.stride) as usize;
+        // The window's pixel under its centre cell goes on the last sighting.
+        let reference = m.offset + cells * m.stride;
+        let rotations = if self.rotations.len() > 1 {
+            self.servo.tracking_rotations(last.rotation_deg)
+        } else {
+            vec![0.0]
+        };
+        let windows: Vec<Window> = rotations
+            .iter()
+            .map(|&deg| Window {
+                size: (side, side),
+                reference: (reference, reference),
+                at: (last.u, last.v),
+                deg,
+            })
+            .collect();
+        let region = planes.for_windows(&windows);
+        // One window per run: tract 0.23 runs a batch of n windows several times slower than n
+        // single runs (measured: 3 x 176 px, 6.6 ms batched, 3.4 ms one by one).
+        let mut input = Vec::with_capacity(3 * side * side);
+        let mut candidates = Vec::with_capacity(windows.len());
+        for window in &windows {
+            input.clear();
+            region.window_into(window, &mut input);
+            let (map, rows, cols) = self.net.run(&input, [1, 3, side, side])?;
+            let r = (reference, reference);
+            candidates.push(self.candidate(&map, rows, cols, r, window.at, window.deg));
+        }
+        Ok(self.decide(planes, candidates))
+    }
+
+    /// The best cell of the map of a window turned `deg`, whose pixel `reference` lies on frame
+    /// point `anchor`: its score and where it is in the frame.
+    fn candidate(
+        &self,
+        map: &[f32],
+        rows: usize,
+        cols: usize,
+        reference: (f32, f32),
+        anchor: (f32, f32),
+        deg: f32,
+    ) -> Candidate {
+        let (offset, stride) = (self.net.meta.offset, self.net.meta.stride);
+        let (i, j) = peak(map, rows, cols);
+        let (dx, dy) = (
+            offset + stride * j - reference.0,
+            offset + stride * i - reference.1,
+        );
+        let (s, c) = deg.to_radians().sin_cos();
+        Candidate {
+            rotation_deg: deg,
+            score: map.iter().copied().fold(0.0, f32::max),
+            u: anchor.0 + c * dx + s * dy,
+            v: anchor.1 - s * dx + c * dy,
+        }
+    }
+
+    fn decide(&self, planes: &Pixels, candidates: Vec<Candidate>) -> Outcome {
+        let (w, h) = (planes.width as u32, planes.height as u32);
+        let decision = decide(&self.servo, &candidates, w, h);
+        Outcome {
             winner: decision.winner,
+            rotations: candidates.iter().map(|c| c.rotation_deg).collect(),
             decision,
-            rotations: self.rotations.clone(),
-        })
+            candidates,
+        }
     }
 }
 
