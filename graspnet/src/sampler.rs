@@ -2,7 +2,10 @@
 //!
 //! Labels (docs/graspnet.md):
 //! - positive: the target frame's centre crop, turned uniformly within +-3 degrees of an
-//!   orientation that looks as demonstrated (0, or a symmetric angle);
+//!   orientation that looks as demonstrated (0, or a symmetric angle), its centre shifted
+//!   uniformly within +-`POSITIVE_SHIFT` px on each axis (beyond the paper: the servo reads a
+//!   map with an 8 px stride, and a network trained on exact centre crops answers only within
+//!   about 2.5 px of a cell, leaving most positions unseen; docs/graspnet.md);
 //! - negative: a crop at least `POSITION_MARGIN` px off the centre, or turned at least
 //!   `ROTATION_MARGIN` degrees from every such orientation, so no negative is visually a
 //!   positive. The mix (fractions of negatives):
@@ -23,6 +26,8 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
 pub const POSITIVE_ROTATION: f32 = 3.0;
+/// Half the plugin's dense map stride: every position lies this close to a cell on each axis.
+pub const POSITIVE_SHIFT: f32 = 4.0;
 pub const POSITION_MARGIN: f32 = 8.0;
 pub const ROTATION_MARGIN: f32 = 5.0;
 const NEAR_MISS: (f32, f32) = (8.0, 24.0);
@@ -143,7 +148,9 @@ impl<'a> Sampler<'a> {
                 self.symmetry.angles[rng.random_range(0..self.symmetry.angles.len())]
             };
             let a = s + uniform(&mut rng, (-POSITIVE_ROTATION, POSITIVE_ROTATION));
-            let at = self.symmetry.crop_centre(centre, s);
+            let shift = (-POSITIVE_SHIFT, POSITIVE_SHIFT);
+            let (cu, cv) = self.symmetry.crop_centre(centre, s);
+            let at = (cu + uniform(&mut rng, shift), cv + uniform(&mut rng, shift));
             return spec(Kind::Positive, 0, at, crate::symmetry::wrap(a));
         }
         let mut pick: f32 = rng.random();

@@ -1,4 +1,5 @@
-//! The samples: positives centred and turned at most 3 degrees, negatives outside the margins,
+//! The samples: positives within 4 px of the centre and turned at most 3 degrees, negatives
+//! outside the margins,
 //! brightness and contrast in range, and the same seed giving the same samples.
 
 mod common;
@@ -11,17 +12,22 @@ fn offset(spec: &Spec, centre: (f32, f32)) -> f32 {
 }
 
 #[test]
-fn positives_are_centred_and_within_3_degrees() {
+fn positives_are_within_the_shift_and_3_degrees() {
     let (target, others) = common::split("green_triangle");
     let frames = others.iter().map(|d| &d.frame).collect();
     let s = Sampler::new(&target.frame, frames, Symmetry::none(), Scheme::Multi, 1);
     let centre = target.frame.centre();
+    let mut widest: f32 = 0.0;
     for i in (0..20_000).step_by(2) {
         let spec = s.spec(Stream::Train, i);
         assert_eq!(spec.kind, Kind::Positive);
-        assert!(offset(&spec, centre) < 1e-4, "{spec:?}");
+        let (dx, dy) = (spec.centre.0 - centre.0, spec.centre.1 - centre.1);
+        assert!(dx.abs().max(dy.abs()) <= POSITIVE_SHIFT, "{spec:?}");
+        assert!(offset(&spec, centre) < POSITION_MARGIN, "{spec:?}");
+        widest = widest.max(dx.abs().max(dy.abs()));
         assert!(spec.angle.abs() <= POSITIVE_ROTATION, "{spec:?}");
     }
+    assert!(widest > 0.9 * POSITIVE_SHIFT, "the shift is used: {widest}");
 }
 
 #[test]

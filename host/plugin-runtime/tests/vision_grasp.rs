@@ -54,39 +54,75 @@ fn points_at_the_block_and_finds_its_rotation_within_one_step() {
         call_budget: Duration::from_secs(20),
         configure_budget: Duration::from_secs(60),
     };
-    let mut p = rt.instantiate(&loaded, limits, &model, "").unwrap();
     let demo = demo_image(OBJECT);
-    // Turned about the image centre, or moved: GraspNet's map has a 16 px stride and the
-    // network answers only for an object within a few pixels of a cell's centre (positives
-    // are exact centre crops), so a block turned *and* moved can fall between cells; the
-    // servo's tracking windows are what will close that gap (see docs/plugins.md).
+    // Each from a fresh instance: a whole-frame search, then its refinement. Moved off the map's
+    // grid and turned at once: the dense map (8 px) and the refining window find it.
     for (du, dv, deg) in [
         (0.0, 0.0, 0.0),
         (64.0, -40.0, 0.0),
         (-48.0, 32.0, 0.0),
         (0.0, 0.0, 30.0),
         (0.0, 0.0, -40.0),
+        (37.0, -23.0, 20.0),
+        (-29.0, 41.0, -30.0),
+        (13.0, 9.0, 10.0),
+        // Between two candidate rotations: the nearer one wins.
+        (0.0, 0.0, 15.0),
+        (20.0, -12.0, 25.0),
     ] {
+        let mut p = rt.instantiate(&loaded, limits, &model, "").unwrap();
         let t = Instant::now();
         let a = p.step(&frame_from(&moved(&demo, du, dv, deg), 0)).unwrap();
         println!("moved ({du}, {dv}) turned {deg}: {a:?} in {:?}", t.elapsed());
         assert!(a.seen, "not seen");
         assert!(
-            (a.du - du).hypot(a.dv - dv) < 10.0,
+            (a.du - du).hypot(a.dv - dv) < 6.0,
             "direction ({}, {}) for a block at ({du}, {dv})",
             a.du,
             a.dv
         );
-        assert!(
-            (a.yaw_deg - deg).abs() <= 10.0,
-            "rotation {} for {deg}",
-            a.yaw_deg
-        );
+        assert!((a.yaw_deg - deg).abs() <= 5.0, "rotation {} for {deg}", a.yaw_deg);
         assert_eq!(a.aligned, du == 0.0 && dv == 0.0 && deg == 0.0);
     }
+    for deg in [15.0, 25.0, 35.0] {
+        let mut p = rt.instantiate(&loaded, limits, &model, "").unwrap();
+        let a = p.step(&frame_from(&moved(&demo, 0.0, 0.0, deg), 0)).unwrap();
+        println!("between steps: turned {deg}: {a:?}");
+    }
+    let mut p = rt.instantiate(&loaded, limits, &model, "").unwrap();
     let map = p.activation(&frame_from(&demo, 0)).unwrap();
-    assert_eq!((map.width, map.height), (33, 23));
-    assert_eq!((map.stride, map.offset), (16.0, 62.0));
+    // The dense map (vision-grasp's exact rewrite): every 8 px instead of 16.
+    assert_eq!((map.width, map.height), (65, 45));
+    assert_eq!((map.stride, map.offset), (8.0, 62.0));
+
+    // Tracking, as under the servo: the block drifts to the centre and turns back, a few
+    // pixels and degrees a frame. After the first step only a window and the rotations next to
+    // the last winner are scored, and every step still points at the block.
+    let path: Vec<(f32, f32, f32)> = (0..=12)
+        .map(|k| {
+            let f = 1.0 - k as f32 / 12.0;
+            (40.0 * f, -30.0 * f, 30.0 * f)
+        })
+        .collect();
+    let run = || {
+        let mut p = rt.instantiate(&loaded, limits, &model, "").unwrap();
+        path.iter()
+            .map(|&(du, dv, deg)| p.step(&frame_from(&moved(&demo, du, dv, deg), 0)).unwrap())
+            .collect::<Vec<_>>()
+    };
+    let actions = run();
+    for (k, (a, &(du, dv, deg))) in actions.iter().zip(&path).enumerate() {
+        println!("tracking ({du:.1}, {dv:.1}) turned {deg:.1}: {a:?}");
+        assert!(a.seen, "lost at step {k}");
+        assert!((a.du - du).hypot(a.dv - dv) < 6.0, "step {k}: {a:?}");
+        assert!((a.yaw_deg - deg).abs() < 10.0, "step {k}: {a:?}");
+        if k > 0 {
+            assert!(a.rotations_deg.len() <= 4, "step {k} searched everything: {a:?}");
+        }
+    }
+    assert!(actions.last().unwrap().aligned);
+    // Deterministic: the same frames in the same order, the same actions.
+    assert_eq!(format!("{:?}", run()), format!("{actions:?}"));
 }
 
 #[test]
