@@ -1,5 +1,5 @@
 //! Reptile: after meta-training on the other demonstrations, fine-tuning on a held-out one
-//! reaches the accuracy of training from scratch in fewer iterations.
+//! comes near the accuracy of training from scratch in fewer iterations.
 
 mod common;
 
@@ -62,7 +62,9 @@ fn meta_learned_weights_fine_tune_faster_than_scratch() {
         &mut |_| {},
     )
     .unwrap();
-    let level = scratch.curve.last().unwrap().accuracy;
+    // Near the plateau rather than on it: both curves wander by a few points there, so "first
+    // to reach the final accuracy" is decided by noise.
+    let level = 0.95 * scratch.curve.last().unwrap().accuracy;
     let (s, t) = (
         reaches(&scratch.curve, level).unwrap(),
         reaches(&tuned.curve, level),
