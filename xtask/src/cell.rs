@@ -53,15 +53,19 @@ pub fn start_sim(root: &Path, clock: &str) -> anyhow::Result<(Killed, String)> {
 }
 
 /// Teaches every block of the simulated cell once (lockstep, default layout) into the test
-/// fixtures, with graspnet's `record_demos` example.
+/// fixtures, and records the plugins' held-out scenes (the target moved and turned, other
+/// blocks around), with graspnet's `record_demos` example.
 pub fn record_fixtures(root: &Path) -> anyhow::Result<()> {
     build_tools()?;
     cargo(&["build", "--quiet", "-p", "graspnet", "--example", "record_demos"])?;
     let (_sim, endpoint) = start_sim(root, "lockstep")?;
-    let out = root.join("graspnet/tests/fixtures/demos");
+    let demos = root.join("graspnet/tests/fixtures/demos");
+    let scenes = root.join("host/plugin-runtime/tests/fixtures/scenes");
     sh(Command::new(root.join("target/debug/examples/record_demos"))
         .args(["--connect", &endpoint, "--out"])
-        .arg(&out))?;
-    println!("fixtures: {}", out.display());
+        .arg(&demos)
+        .arg("--scenes")
+        .arg(&scenes))?;
+    println!("fixtures: {} and {}", demos.display(), scenes.display());
     Ok(())
 }

@@ -31,8 +31,9 @@ enum Command {
         #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
         args: Vec<String>,
     },
-    /// Re-record the demonstration fixtures of the tests (graspnet/tests/fixtures/demos) in the
-    /// simulated cell.
+    /// Re-record the test fixtures in the simulated cell: the demonstrations
+    /// (graspnet/tests/fixtures/demos) and the plugins' scenes
+    /// (host/plugin-runtime/tests/fixtures/scenes).
     Fixtures,
     /// Run benchmarks and print their figures (see docs/benchmarks.md).
     Bench {

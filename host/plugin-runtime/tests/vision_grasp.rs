@@ -1,5 +1,7 @@
 //! The GraspNet plugin inside the sandbox, with a model trained by the graspnet crate on the
-//! simulator's demonstration frame: it points at the block and finds how it is turned.
+//! simulator's demonstration frame: it points at the block and finds how it is turned, in
+//! frames made from the demonstration and in scenes the simulator rendered (moved, turned,
+//! other blocks around; tests/fixtures/scenes, recorded by `cargo xtask fixtures`).
 
 mod common;
 
@@ -9,12 +11,27 @@ use graspnet::demo::load_all;
 use graspnet::pipeline::{Output, train_and_export};
 use graspnet::recipe::{Job, Recipe};
 use plugin_runtime::Limits;
+use serde::Deserialize;
+use std::sync::OnceLock;
 use std::sync::atomic::AtomicBool;
 use std::time::{Duration, Instant};
 
 const OBJECT: &str = "purple_l";
 
+/// Trained once for all tests of this file.
 fn trained_model() -> Vec<u8> {
+    static MODEL: OnceLock<Vec<u8>> = OnceLock::new();
+    MODEL.get_or_init(train).clone()
+}
+
+// Generous budgets: these tests are about answers; speed is `cargo xtask bench perception`.
+const LIMITS: Limits = Limits {
+    memory_bytes: 512 << 20,
+    call_budget: Duration::from_secs(20),
+    configure_budget: Duration::from_secs(60),
+};
+
+fn train() -> Vec<u8> {
     let demos = load_all(&root().join("graspnet/tests/fixtures/demos")).unwrap();
     let (mut target, others): (Vec<_>, Vec<_>) = demos.into_iter().partition(|d| d.name() == OBJECT);
     let target = target.pop().unwrap();
@@ -48,12 +65,7 @@ fn points_at_the_block_and_finds_its_rotation_within_one_step() {
     let model = trained_model();
     let rt = runtime();
     let loaded = rt.load(&wasm("vision-grasp")).unwrap();
-    // Generous budgets: this test is about answers; speed is `cargo xtask bench perception`.
-    let limits = Limits {
-        memory_bytes: 512 << 20,
-        call_budget: Duration::from_secs(20),
-        configure_budget: Duration::from_secs(60),
-    };
+    let limits = LIMITS;
     let demo = demo_image(OBJECT);
     // Each from a fresh instance: a whole-frame search, then its refinement. Moved off the map's
     // grid and turned at once: the dense map (8 px) and the refining window find it.
@@ -131,4 +143,55 @@ fn a_file_that_is_not_a_graspnet_model_is_refused_with_the_reason() {
     let loaded = rt.load(&wasm("vision-grasp")).unwrap();
     let e = rt.instantiate(&loaded, limits(), b"not onnx", "").err().unwrap();
     assert!(e.to_string().contains("not an ONNX file"), "{e}");
+}
+
+/// One recorded scene (graspnet/examples/record_demos/scenes.rs).
+#[derive(Deserialize)]
+struct Scene {
+    frame: String,
+    /// Where the plugin should point: the demonstration's image centre carried along with the
+    /// block (the servo brings the camera back to where it was relative to the block).
+    aim: [f32; 2],
+    block_pixel: [f32; 2],
+    turned_deg: f32,
+    moved_m: [f32; 2],
+    turned_on_table_deg: f32,
+    others: Vec<String>,
+}
+
+#[test]
+fn finds_the_block_in_scenes_the_simulator_rendered() {
+    let dir = root()
+        .join("host/plugin-runtime/tests/fixtures/scenes")
+        .join(OBJECT);
+    let scenes: Vec<Scene> =
+        serde_yaml::from_str(&std::fs::read_to_string(dir.join("scenes.yaml")).unwrap()).unwrap();
+    assert!(scenes.len() >= 5);
+    let model = trained_model();
+    let rt = runtime();
+    let loaded = rt.load(&wasm("vision-grasp")).unwrap();
+    for s in &scenes {
+        let img = image::open(dir.join(&s.frame)).unwrap().to_rgb8();
+        let mut p = rt.instantiate(&loaded, LIMITS, &model, "").unwrap();
+        let a = p.step(&frame_from(&img, 0)).unwrap();
+        let (du, dv) = (s.aim[0] - 319.5, s.aim[1] - 239.5);
+        println!(
+            "{}: moved {:?} m, turned {} on the table, {} in the image, block at {:?}, among {:?}: {a:?}",
+            s.frame, s.moved_m, s.turned_on_table_deg, s.turned_deg, s.block_pixel, s.others
+        );
+        assert!(a.seen, "{}: not seen", s.frame);
+        let off = (a.du - du).hypot(a.dv - dv);
+        assert!(
+            off < 6.0,
+            "{}: {off:.1} px from the block at ({du:.1}, {dv:.1})",
+            s.frame
+        );
+        assert!(
+            (a.yaw_deg - s.turned_deg).abs() <= 6.0,
+            "{}: rotation {} for {}",
+            s.frame,
+            a.yaw_deg,
+            s.turned_deg
+        );
+    }
 }
