@@ -6,6 +6,7 @@
 //! - [`model`]: the network; [`train`], [`reptile`]: the recipes
 //! - [`export`]: ONNX with metadata, checked against tract; [`card`]: the model card
 //! - [`eval`]: the paper's evaluation protocol; [`plot`]: curves and activation overlays
+//! - [`scene`]: held-out scenes rendered by the simulator, with ground truth
 
 pub mod atomic;
 pub mod demo;
@@ -14,6 +15,7 @@ pub mod model;
 pub mod recipe;
 pub mod reptile;
 pub mod sampler;
+pub mod scene;
 pub mod symmetry;
 pub mod train;
 

@@ -144,6 +144,7 @@ pub fn cache_key(tasks: &[Demo], opts: &ReptileOptions, seed: u64) -> String {
     h.update(serde_json::to_vec(opts).expect("options serialise"));
     h.update(seed.to_le_bytes());
     h.update(crate::VERSION.as_bytes());
+    h.update(crate::sampler::LABELS_VERSION.to_le_bytes());
     hex(&h.finalize())[..16].to_string()
 }
 

@@ -25,9 +25,13 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
+/// Bumped whenever what a sample is changes (2: shifted positives), so that weights cached
+/// from other samples (Reptile's meta-weights) are not reused.
+pub const LABELS_VERSION: u32 = 2;
 pub const POSITIVE_ROTATION: f32 = 3.0;
-/// Half the plugin's dense map stride: every position lies this close to a cell on each axis.
-pub const POSITIVE_SHIFT: f32 = 4.0;
+/// With the plugin's 8 px map every position lies within 4 px of a cell on each axis; a
+/// network shifted by this much still answers there (4 px made training too slow to settle).
+pub const POSITIVE_SHIFT: f32 = 3.0;
 pub const POSITION_MARGIN: f32 = 8.0;
 pub const ROTATION_MARGIN: f32 = 5.0;
 const NEAR_MISS: (f32, f32) = (8.0, 24.0);

@@ -1,4 +1,4 @@
-//! The samples: positives within 4 px of the centre and turned at most 3 degrees, negatives
+//! The samples: positives within 3 px of the centre and turned at most 3 degrees, negatives
 //! outside the margins,
 //! brightness and contrast in range, and the same seed giving the same samples.
 

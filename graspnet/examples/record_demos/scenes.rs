@@ -11,7 +11,7 @@ use anyhow::Context;
 use cell_client::Cell;
 use cell_config::{Block, CellConfig};
 use cell_protocol::{ObjectTruth, Placement, Pose};
-use serde::Serialize;
+use graspnet::scene::Scene;
 use std::path::Path;
 use std::time::Duration;
 
@@ -27,23 +27,6 @@ const MOVES: [(f64, f64, f64); 6] = [
     (0.0, 0.0, -15.0),
     (0.07, 0.01, 0.0),
 ];
-
-#[derive(Serialize)]
-struct Scene {
-    frame: String,
-    /// Where the plugin should point (the demonstration's image centre, carried along with the
-    /// block), pixels.
-    aim: [f64; 2],
-    /// The block's top centre in the image, pixels.
-    block_pixel: [f64; 2],
-    /// How the block appears turned against the demonstration frame, degrees,
-    /// counter-clockwise as seen.
-    turned_deg: f64,
-    /// The block's offset from its taught position on the table, m, and its extra turn.
-    moved_m: [f64; 2],
-    turned_on_table_deg: f64,
-    others: Vec<String>,
-}
 
 fn truth_of(c: &Cell, id: &str) -> anyhow::Result<ObjectTruth> {
     let t = c.sim_truth(T)?;

@@ -11,7 +11,6 @@ use graspnet::demo::load_all;
 use graspnet::pipeline::{Output, train_and_export};
 use graspnet::recipe::{Job, Recipe};
 use plugin_runtime::Limits;
-use serde::Deserialize;
 use std::sync::OnceLock;
 use std::sync::atomic::AtomicBool;
 use std::time::{Duration, Instant};
@@ -145,27 +144,12 @@ fn a_file_that_is_not_a_graspnet_model_is_refused_with_the_reason() {
     assert!(e.to_string().contains("not an ONNX file"), "{e}");
 }
 
-/// One recorded scene (graspnet/examples/record_demos/scenes.rs).
-#[derive(Deserialize)]
-struct Scene {
-    frame: String,
-    /// Where the plugin should point: the demonstration's image centre carried along with the
-    /// block (the servo brings the camera back to where it was relative to the block).
-    aim: [f32; 2],
-    block_pixel: [f32; 2],
-    turned_deg: f32,
-    moved_m: [f32; 2],
-    turned_on_table_deg: f32,
-    others: Vec<String>,
-}
-
 #[test]
 fn finds_the_block_in_scenes_the_simulator_rendered() {
     let dir = root()
         .join("host/plugin-runtime/tests/fixtures/scenes")
         .join(OBJECT);
-    let scenes: Vec<Scene> =
-        serde_yaml::from_str(&std::fs::read_to_string(dir.join("scenes.yaml")).unwrap()).unwrap();
+    let scenes = graspnet::scene::load(&dir).unwrap();
     assert!(scenes.len() >= 5);
     let model = trained_model();
     let rt = runtime();
@@ -174,7 +158,7 @@ fn finds_the_block_in_scenes_the_simulator_rendered() {
         let img = image::open(dir.join(&s.frame)).unwrap().to_rgb8();
         let mut p = rt.instantiate(&loaded, LIMITS, &model, "").unwrap();
         let a = p.step(&frame_from(&img, 0)).unwrap();
-        let (du, dv) = (s.aim[0] - 319.5, s.aim[1] - 239.5);
+        let (du, dv) = ((s.aim[0] - 319.5) as f32, (s.aim[1] - 239.5) as f32);
         println!(
             "{}: moved {:?} m, turned {} on the table, {} in the image, block at {:?}, among {:?}: {a:?}",
             s.frame, s.moved_m, s.turned_on_table_deg, s.turned_deg, s.block_pixel, s.others
@@ -187,7 +171,7 @@ fn finds_the_block_in_scenes_the_simulator_rendered() {
             s.frame
         );
         assert!(
-            (a.yaw_deg - s.turned_deg).abs() <= 6.0,
+            (a.yaw_deg as f64 - s.turned_deg).abs() <= 6.0,
             "{}: rotation {} for {}",
             s.frame,
             a.yaw_deg,

@@ -59,16 +59,29 @@ pub fn demo_image(object: &str) -> image::RgbImage {
 }
 
 /// The demonstration with its content moved by (du, dv) px and turned `deg` counter-clockwise
-/// (as the image is seen) about the moved centre; outside, the edge pixels are repeated.
+/// (as the image is seen) about the moved centre. What comes from outside the frame is plain
+/// table (the frame's mean colour): repeated edge pixels would paint long stripes that no
+/// camera sees, and GraspNet, never shown such a thing, may answer anything there.
 pub fn moved(img: &image::RgbImage, du: f32, dv: f32, deg: f32) -> image::RgbImage {
     let (w, h) = (img.width() as f32, img.height() as f32);
     let (cu, cv) = ((w - 1.0) / 2.0, (h - 1.0) / 2.0);
     let (s, c) = deg.to_radians().sin_cos();
+    let n = (img.width() * img.height()) as u64;
+    let mut sum = [0u64; 3];
+    for p in img.pixels() {
+        for k in 0..3 {
+            sum[k] += p[k] as u64;
+        }
+    }
+    let table = image::Rgb(sum.map(|v| (v / n) as u8));
     image::RgbImage::from_fn(img.width(), img.height(), |x, y| {
         let (ox, oy) = (x as f32 - cu - du, y as f32 - cv - dv);
         // Inverse of a counter-clockwise turn (v down): where this pixel came from.
-        let (u, v) = (cu + c * ox - s * oy, cv + s * ox + c * oy);
-        let px = |u: f32, v: f32| *img.get_pixel(u.clamp(0.0, w - 1.0) as u32, v.clamp(0.0, h - 1.0) as u32);
-        px(u.round(), v.round())
+        let (u, v) = ((cu + c * ox - s * oy).round(), (cv + s * ox + c * oy).round());
+        if u < 0.0 || v < 0.0 || u > w - 1.0 || v > h - 1.0 {
+            table
+        } else {
+            *img.get_pixel(u as u32, v as u32)
+        }
     })
 }
