@@ -1,0 +1,131 @@
+//! From files to a checked program: parse the program, its cell and every skill folder, then
+//! resolve and type-check everything, collecting every problem (not just the first).
+
+use crate::check::Checker;
+use crate::diag::Report;
+use crate::program::{self, ProgramDef};
+use crate::skill::{self, SkillDef};
+use crate::types::CellNames;
+use marked_yaml::{LoadError, LoaderOptions, Node};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+pub struct Checked {
+    pub report: Report,
+    pub program: Option<ProgramDef>,
+    pub skills: Vec<SkillDef>,
+    pub cell: Option<cell_config::CellConfig>,
+}
+
+/// Reads a YAML file into nodes stamped with its id in `report`.
+pub fn parse_file(path: &Path, report: &mut Report) -> Option<Node> {
+    let text = match std::fs::read_to_string(path) {
+        Ok(t) => t,
+        Err(e) => {
+            report.in_file(path, 0, 0, format!("cannot read: {e}"));
+            return None;
+        }
+    };
+    let id = report.add_file(path);
+    let options = LoaderOptions::default()
+        .error_on_duplicate_keys(true)
+        .toplevel_mapping();
+    match marked_yaml::parse_yaml_with_options(id, &text, options) {
+        Ok(node) => Some(node),
+        Err(e) => {
+            let (mark, message) = match &e {
+                LoadError::TopLevelMustBeMapping(m) => {
+                    (Some(*m), "expected a mapping (field: value lines)".to_string())
+                }
+                LoadError::ScanError(m, s) => (Some(*m), format!("not YAML: {}", s.info())),
+                LoadError::DuplicateKey(d) => (
+                    d.key.span().start().copied(),
+                    format!("`{}` given twice", d.key.as_str()),
+                ),
+                LoadError::UnexpectedAnchor(m)
+                | LoadError::MappingKeyMustBeScalar(m)
+                | LoadError::UnexpectedTag(m) => (Some(*m), e.to_string()),
+                other => (None, other.to_string()),
+            };
+            let (line, column) = mark.map_or((0, 0), |m| (m.line(), m.column()));
+            report.in_file(path, line, column, message);
+            None
+        }
+    }
+}
+
+/// Every skill in `dirs` (each `*.yaml`), in file-name order; a name defined twice is a problem.
+pub fn load_skills(dirs: &[PathBuf], report: &mut Report) -> Vec<SkillDef> {
+    let mut by_name: BTreeMap<String, SkillDef> = BTreeMap::new();
+    for dir in dirs {
+        let mut files: Vec<PathBuf> = match std::fs::read_dir(dir) {
+            Ok(rd) => rd
+                .filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|p| p.extension().is_some_and(|x| x == "yaml" || x == "yml"))
+                .collect(),
+            Err(e) => {
+                report.in_file(dir, 0, 0, format!("cannot read the skills folder: {e}"));
+                continue;
+            }
+        };
+        files.sort();
+        for f in files {
+            let Some(s) = parse_file(&f, report).and_then(|n| skill::parse(&n, report)) else {
+                continue;
+            };
+            let name = s.name.as_str().to_string();
+            if crate::primitives::all().iter().any(|p| p.name == name) {
+                report.at(
+                    s.name.span(),
+                    format!("`{name}` is a primitive of the host; name the skill otherwise"),
+                    None,
+                );
+                continue;
+            }
+            if by_name.contains_key(&name) {
+                report.at(s.name.span(), format!("skill `{name}` is defined twice"), None);
+                continue;
+            }
+            by_name.insert(name, s);
+        }
+    }
+    by_name.into_values().collect()
+}
+
+/// Parses and checks `path` with the skills of `skill_dirs` (and the program's own folders).
+pub fn check_program(path: &Path, skill_dirs: &[PathBuf]) -> Checked {
+    let mut report = Report::default();
+    let Some(program) = parse_file(path, &mut report).and_then(|n| program::parse(&n, &mut report)) else {
+        return Checked {
+            report,
+            program: None,
+            skills: vec![],
+            cell: None,
+        };
+    };
+    let base = path.parent().unwrap_or(Path::new("."));
+    let cell_path = base.join(program.cell.as_str());
+    let cell = match cell_config::CellConfig::load(&cell_path) {
+        Ok(c) => Some(c),
+        Err(e) => {
+            report.at(program.cell.span(), format!("the cell: {e}"), None);
+            None
+        }
+    };
+    let mut dirs = skill_dirs.to_vec();
+    dirs.extend(program.skills.iter().map(|s| base.join(s.as_str())));
+    let skills = load_skills(&dirs, &mut report);
+    let names = cell.as_ref().map(CellNames::of).unwrap_or_default();
+    let checker = Checker::new(crate::primitives::all(), &skills, names, cell.as_ref());
+    for s in &skills {
+        checker.skill(s, &mut report);
+    }
+    checker.steps(&program.steps, vec![], &mut report);
+    crate::check::cycles(&skills, &mut report);
+    Checked {
+        report,
+        program: Some(program),
+        skills,
+        cell,
+    }
+}

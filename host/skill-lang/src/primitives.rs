@@ -1,0 +1,216 @@
+//! The host's native primitives, as the checker sees them: their parameters and results.
+//! Skills compose these; what each does is in docs/skills.md.
+
+use crate::types::Type;
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Param {
+    pub name: String,
+    pub ty: Type,
+    /// The caller must give it.
+    pub required: bool,
+    pub default: Option<String>,
+    pub doc: String,
+}
+
+/// What a call resolves to: a primitive or a skill, with its parameters and result.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Signature {
+    pub name: String,
+    pub doc: String,
+    pub params: Vec<Param>,
+    pub result: Option<Type>,
+    /// Runs only against a simulated cell.
+    pub sim_only: bool,
+}
+
+/// A parameter: required when it has no default.
+fn p(name: &str, ty: Type, default: Option<&str>, doc: &str) -> Param {
+    Param {
+        name: name.into(),
+        ty,
+        required: default.is_none(),
+        default: default.map(Into::into),
+        doc: doc.into(),
+    }
+}
+
+/// An optional parameter whose default the host works out (the cell's, the recipe's).
+fn opt(name: &str, ty: Type, doc: &str) -> Param {
+    Param {
+        required: false,
+        ..p(name, ty, None, doc)
+    }
+}
+
+fn words(w: &[&str]) -> Type {
+    Type::Enum(w.iter().map(|s| s.to_string()).collect())
+}
+
+fn record(fields: &[(&str, Type)]) -> Option<Type> {
+    Some(Type::Record(
+        fields.iter().map(|(n, t)| (n.to_string(), t.clone())).collect(),
+    ))
+}
+
+fn sig(name: &str, doc: &str, params: Vec<Param>, result: Option<Type>) -> Signature {
+    Signature {
+        name: name.into(),
+        doc: doc.into(),
+        params,
+        result,
+        sim_only: false,
+    }
+}
+
+/// Every primitive. A skill may not take a primitive's name (the `train` skill calls
+/// `train_model`).
+pub fn all() -> Vec<Signature> {
+    use Type::*;
+    let demo = || {
+        record(&[
+            ("dir", String),
+            ("hover_pose", Pose),
+            ("grasp_pose", Pose),
+            ("grasp_height", Number),
+        ])
+    };
+    let mut v = vec![
+        sig(
+            "move_to",
+            "Move the tool in a straight line to a pose and wait until it is there.",
+            vec![
+                p("pose", Pose, None, "a named pose of the cell or {xyz, yaw_deg}"),
+                p("speed", Number, Some("0.1"), "m/s"),
+            ],
+            None,
+        ),
+        sig(
+            "move_by",
+            "Move the tool by an offset in the base frame and turn it about the vertical.",
+            vec![
+                p("dx", Number, Some("0"), "m"),
+                p("dy", Number, Some("0"), "m"),
+                p("dz", Number, Some("0"), "m"),
+                p(
+                    "dyaw_deg",
+                    Number,
+                    Some("0"),
+                    "degrees, counter-clockwise from above",
+                ),
+                p("speed", Number, Some("0.05"), "m/s"),
+            ],
+            None,
+        ),
+        sig(
+            "gripper",
+            "Open or close the gripper; closing reports what it holds.",
+            vec![
+                p("action", words(&["open", "close"]), None, ""),
+                opt("force", Number, "N, default the cell's"),
+            ],
+            record(&[("width", Number), ("holding", Bool)]),
+        ),
+        sig(
+            "capture",
+            "Save the next wrist frame into the run's report.",
+            vec![p("name", String, None, "file name, without .png")],
+            record(&[("path", String)]),
+        ),
+        sig(
+            "guide",
+            "Bring the gripper to the grasp pose of an object: a person with the teach pendant (`cellhost jog`), or the simulator's scripted operator (ground truth; refused on a real cell).",
+            vec![
+                p("object", Object, None, ""),
+                p("by", words(&["pendant", "sim_operator"]), Some("pendant"), ""),
+            ],
+            record(&[("grasp_pose", Pose)]),
+        ),
+        sig(
+            "record_demo",
+            "Write demos/<object>/ (frame + demo.yaml) from the grasp pose just guided to: rise to the hover height, capture one frame.",
+            vec![
+                p("object", Object, None, ""),
+                p("grasp_pose", Pose, None, "where the gripper closed"),
+            ],
+            demo(),
+        ),
+        sig(
+            "load_demo",
+            "Read demos/<object>/ of the workspace.",
+            vec![p("object", Object, None, "")],
+            demo(),
+        ),
+        sig(
+            "train_model",
+            "Train GraspNet on the object's demonstration, export models/<object>.onnx and its card.",
+            vec![
+                p("object", Object, None, ""),
+                p(
+                    "recipe",
+                    words(&["single", "multi", "reptile"]),
+                    Some("reptile"),
+                    "",
+                ),
+                opt("iterations", Integer, "default the recipe's"),
+                p("seed", Integer, Some("0"), ""),
+            ],
+            record(&[("model", String), ("validation_accuracy", Number)]),
+        ),
+        sig(
+            "servo",
+            "The closed visual-servo loop through the vision plugin: turn and move over the object until aligned.",
+            vec![
+                p("object", Object, None, ""),
+                p(
+                    "plugin",
+                    words(&["vision-grasp", "template-match"]),
+                    Some("vision-grasp"),
+                    "",
+                ),
+                p("timeout_s", Number, Some("20"), ""),
+            ],
+            record(&[("pose", Pose), ("steps", Integer)]),
+        ),
+        sig(
+            "descend",
+            "Move straight down to a height above the table (the demonstration's grasp height).",
+            vec![p("height", Number, None, "m above the table")],
+            None,
+        ),
+        sig(
+            "lift",
+            "Move straight up.",
+            vec![p("by", Number, Some("0.1"), "m")],
+            None,
+        ),
+        sig(
+            "check_holding",
+            "Fail unless the gripper holds something.",
+            vec![],
+            record(&[("width", Number)]),
+        ),
+        sig("wait", "Wait.", vec![p("seconds", Number, None, "")], None),
+        sig(
+            "log",
+            "Write a line to the run's log.",
+            vec![p("message", String, None, "")],
+            None,
+        ),
+    ];
+    let mut shuffle = sig(
+        "sim_shuffle",
+        "Move the object up to `offset_m` from where it was taught and turn it up to `turn_deg`, with others around it (simulator only).",
+        vec![
+            p("object", Object, None, ""),
+            p("offset_m", Number, Some("0.08"), ""),
+            p("turn_deg", Number, Some("45"), ""),
+            p("others", Integer, Some("3"), "other blocks around it"),
+            p("seed", Integer, Some("0"), ""),
+        ],
+        None,
+    );
+    shuffle.sim_only = true;
+    v.push(shuffle);
+    v
+}

@@ -1,0 +1,4 @@
+skill: ping
+doc: Calls pong.
+steps:
+  - call: pong

@@ -1,0 +1,4 @@
+skill: pong
+doc: Calls ping.
+steps:
+  - call: ping

@@ -1,0 +1,5 @@
+# expect: 3:7: the cell:
+program: missing-cell
+cell: no-such-cell.yaml
+steps:
+  - {call: move_to, with: {pose: home}}

@@ -1,0 +1,46 @@
+//! `cellhost check` as a user runs it: a valid program passes, an invalid one fails with its
+//! problems at file:line:column and says that nothing was run.
+
+use std::process::Command;
+
+fn cellhost(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_cellhost"))
+        .args(args)
+        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn a_valid_program_passes() {
+    let out = cellhost(&["check", "cells/panda-blocks/programs/pick-and-place.yaml"]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{stdout}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        stdout.contains("ok (5 steps; skills: pick, place, teach, train)"),
+        "{stdout}"
+    );
+}
+
+#[test]
+fn an_invalid_program_fails_at_file_line_column() {
+    let out = cellhost(&["check", "host/skill-lang/tests/invalid/unknown-skill.yaml"]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("unknown-skill.yaml:7:11: no primitive or skill `pikc` (hint: did you mean `pick`?)"),
+        "{stderr}"
+    );
+    assert!(stderr.contains("1 problem(s); nothing was run"), "{stderr}");
+}
+
+#[test]
+fn what_is_not_written_yet_says_so() {
+    let out = cellhost(&["run", "cells/panda-blocks/programs/sort.yaml"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("only `check` is implemented yet"));
+}

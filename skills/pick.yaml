@@ -1,0 +1,27 @@
+skill: pick
+doc: >
+  Pick a taught object wherever it lies (within 8 cm and 45 degrees of where it was taught):
+  open, go to the demonstration's hover pose, servo with the vision plugin until aligned,
+  descend to the demonstration's grasp height, close, lift, and check that it is held.
+params:
+  object: {type: object, doc: a taught and trained block}
+  plugin: {type: enum, values: [vision-grasp, template-match], default: vision-grasp}
+  timeout_s: {type: number, default: 20, doc: how long the servo may take}
+  lift_m: {type: number, default: 0.1}
+steps:
+  - call: load_demo
+    with: {object: "${object}"}
+    bind: demo
+  - call: gripper
+    with: {action: open}
+  - call: move_to
+    with: {pose: "${demo.hover_pose}"}
+  - call: servo
+    with: {object: "${object}", plugin: "${plugin}", timeout_s: "${timeout_s}"}
+  - call: descend
+    with: {height: "${demo.grasp_height}"}
+  - call: gripper
+    with: {action: close}
+  - call: lift
+    with: {by: "${lift_m}"}
+  - call: check_holding
