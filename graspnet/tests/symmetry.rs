@@ -65,7 +65,13 @@ fn symmetry_aware_labels_help_the_cube() {
         a_turned > 0.95,
         "the aware network should take the cube's quarter turns: {a_turned}"
     );
-    assert!(a_turned > n_turned + 0.05, "aware {a_turned} vs naive {n_turned}");
+    // "Helps": at most half the naive network's errors on those views. (With the paper's exact
+    // centre crops the naive network rejected most of them; with positives shifted by a few
+    // pixels it leans less on the shadow and grain, and errs on ~5%.)
+    assert!(
+        1.0 - a_turned < 0.5 * (1.0 - n_turned),
+        "aware {a_turned} vs naive {n_turned}"
+    );
     assert!(
         a_plain > n_plain - 0.03,
         "the aware network got worse on the paper's labels: {a_plain} vs {n_plain}"
