@@ -24,6 +24,9 @@ enum Command {
         /// Skill folders (default: the host's skills/ folder); a program may name more.
         #[arg(long = "skills")]
         skills: Vec<PathBuf>,
+        /// Look for demonstrations and models here instead of the program's workspace.
+        #[arg(long)]
+        workspace: Option<PathBuf>,
     },
     /// Run a program (not written yet).
     Run { program: PathBuf },
@@ -40,13 +43,17 @@ fn default_skills() -> PathBuf {
 
 fn main() -> ExitCode {
     match Cli::parse().command {
-        Command::Check { program, skills } => {
+        Command::Check {
+            program,
+            skills,
+            workspace,
+        } => {
             let skills = if skills.is_empty() {
                 vec![default_skills()]
             } else {
                 skills
             };
-            let checked = skill_lang::load::check_program(&program, &skills);
+            let checked = skill_lang::load::check_program_in(&program, &skills, workspace.as_deref());
             for d in &checked.report.problems {
                 eprintln!("{d}");
             }

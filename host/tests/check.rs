@@ -13,7 +13,7 @@ fn cellhost(args: &[&str]) -> std::process::Output {
 
 #[test]
 fn a_valid_program_passes() {
-    let out = cellhost(&["check", "cells/panda-blocks/programs/pick-and-place.yaml"]);
+    let out = cellhost(&["check", "cells/panda-blocks/programs/teach-all.yaml"]);
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(
         out.status.success(),
@@ -21,9 +21,28 @@ fn a_valid_program_passes() {
         String::from_utf8_lossy(&out.stderr)
     );
     assert!(
-        stdout.contains("ok (5 steps; skills: pick, place, teach, train)"),
+        stdout.contains("ok (10 steps; skills: pick, place, teach, train)"),
         "{stdout}"
     );
+}
+
+#[test]
+fn picking_what_was_never_taught_is_refused_before_anything_runs() {
+    let empty = std::env::temp_dir().join(format!("cellhost-empty-{}", std::process::id()));
+    std::fs::create_dir_all(&empty).unwrap();
+    let out = cellhost(&[
+        "check",
+        "cells/panda-blocks/programs/pick-and-place.yaml",
+        "--workspace",
+        empty.to_str().unwrap(),
+    ]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("pick-and-place.yaml:10:11: needs the demonstration of `red_cube`"),
+        "{stderr}"
+    );
+    assert!(stderr.contains("2 problem(s); nothing was run"), "{stderr}");
 }
 
 #[test]

@@ -12,7 +12,9 @@
 //! - [`diag`]: positions and hints; [`syntax`]: fields and steps
 //! - [`types`]: value types and literals; [`primitives`]: the host's primitives
 //! - [`skill`], [`program`]: the two file kinds; [`check`]: resolution and types; [`load`]: files
+//! - [`artifacts`]: demonstrations and models a step needs, on disk or made by an earlier step
 
+pub mod artifacts;
 pub mod check;
 pub mod diag;
 pub mod load;

@@ -94,6 +94,11 @@ pub fn load_skills(dirs: &[PathBuf], report: &mut Report) -> Vec<SkillDef> {
 
 /// Parses and checks `path` with the skills of `skill_dirs` (and the program's own folders).
 pub fn check_program(path: &Path, skill_dirs: &[PathBuf]) -> Checked {
+    check_program_in(path, skill_dirs, None)
+}
+
+/// As [`check_program`], with the workspace folder given instead of the program's own.
+pub fn check_program_in(path: &Path, skill_dirs: &[PathBuf], workspace: Option<&Path>) -> Checked {
     let mut report = Report::default();
     let Some(program) = parse_file(path, &mut report).and_then(|n| program::parse(&n, &mut report)) else {
         return Checked {
@@ -116,16 +121,27 @@ pub fn check_program(path: &Path, skill_dirs: &[PathBuf]) -> Checked {
     dirs.extend(program.skills.iter().map(|s| base.join(s.as_str())));
     let skills = load_skills(&dirs, &mut report);
     let names = cell.as_ref().map(CellNames::of).unwrap_or_default();
+    let objects = names.objects.clone();
     let checker = Checker::new(crate::primitives::all(), &skills, names, cell.as_ref());
     for s in &skills {
         checker.skill(s, &mut report);
     }
     checker.steps(&program.steps, vec![], &mut report);
     crate::check::cycles(&skills, &mut report);
+    let workspace = workspace.map_or_else(|| base.join(workspace_of(&program)), Path::to_path_buf);
+    crate::artifacts::check(&program.steps, &skills, &objects, &workspace, &mut report);
     Checked {
         report,
         program: Some(program),
         skills,
         cell,
     }
+}
+
+/// The program's workspace folder, relative to the program file (default `runs`).
+pub fn workspace_of(program: &ProgramDef) -> PathBuf {
+    program
+        .workspace
+        .as_ref()
+        .map_or_else(|| PathBuf::from("runs"), |w| PathBuf::from(w.as_str()))
 }

@@ -1,8 +1,46 @@
 //! The shipped skills and example programs check clean; each program of the invalid corpus
-//! (tests/invalid/) gives exactly the problems its `# expect:` lines name, at those positions.
+//! (tests/invalid/) gives exactly the problems its `# expect:` lines name, at those positions;
+//! a step that needs a demonstration or model finds it on disk or after the step that makes it.
 
-use skill_lang::load::check_program;
+use skill_lang::load::{check_program, check_program_in};
 use std::path::{Path, PathBuf};
+
+const BLOCKS: [&str; 10] = [
+    "red_cube",
+    "red_cuboid",
+    "blue_cylinder",
+    "blue_hexagon",
+    "green_triangle",
+    "yellow_half_cylinder",
+    "orange_cross",
+    "purple_l",
+    "pink_star",
+    "teal_pentagon",
+];
+
+/// A workspace holding a demonstration and a model of each of `objects` (empty files: the
+/// checker looks for them, it does not read them).
+fn workspace(name: &str, objects: &[&str]) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("skill-lang-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    for o in objects {
+        std::fs::create_dir_all(dir.join("demos").join(o)).unwrap();
+        std::fs::write(dir.join("demos").join(o).join("demo.yaml"), "").unwrap();
+        std::fs::create_dir_all(dir.join("models")).unwrap();
+        std::fs::write(dir.join("models").join(format!("{o}.onnx")), "").unwrap();
+    }
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn problems(p: &Path, ws: Option<&Path>) -> Vec<String> {
+    check_program_in(p, &shipped_skills(), ws)
+        .report
+        .problems
+        .iter()
+        .map(|d| d.to_string())
+        .collect()
+}
 
 fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
@@ -21,12 +59,45 @@ fn the_shipped_skills_and_example_programs_check_clean() {
         .collect();
     programs.sort();
     assert!(programs.len() >= 4, "{programs:?}");
-    for p in programs {
-        let checked = check_program(&p, &shipped_skills());
+    let taught = workspace("taught", &BLOCKS);
+    for p in &programs {
+        let checked = check_program_in(p, &shipped_skills(), Some(&taught));
         let problems: Vec<String> = checked.report.problems.iter().map(|d| d.to_string()).collect();
         assert!(problems.is_empty(), "{}:\n{}", p.display(), problems.join("\n"));
         assert_eq!(checked.skills.len(), 4, "teach, train, pick, place");
     }
+}
+
+#[test]
+fn what_a_step_needs_is_on_disk_or_made_by_an_earlier_step() {
+    let programs = root().join("cells/panda-blocks/programs");
+    let empty = workspace("empty", &[]);
+    // Teaching makes the demonstrations; nothing is needed.
+    assert_eq!(
+        problems(&programs.join("teach-all.yaml"), Some(&empty)),
+        Vec::<String>::new()
+    );
+    // Training needs the demonstration, picking also the model.
+    let p = problems(&programs.join("train-one.yaml"), Some(&empty));
+    assert_eq!(p.len(), 1, "{p:?}");
+    assert!(
+        p[0].contains("train-one.yaml:6:11: needs the demonstration of `red_cube`"),
+        "{p:?}"
+    );
+    assert!(p[0].contains("hint: teach it first"), "{p:?}");
+    let p = problems(&programs.join("pick-and-place.yaml"), Some(&empty));
+    assert_eq!(p.len(), 2, "{p:?}");
+    assert!(p[1].contains("needs the trained model of `red_cube`"), "{p:?}");
+    // With the demonstration there, only the model is missing.
+    let demo_only = workspace("demo-only", &[]);
+    std::fs::create_dir_all(demo_only.join("demos/red_cube")).unwrap();
+    std::fs::write(demo_only.join("demos/red_cube/demo.yaml"), "").unwrap();
+    let p = problems(&programs.join("pick-and-place.yaml"), Some(&demo_only));
+    assert_eq!(p.len(), 1, "{p:?}");
+    assert!(p[0].contains("needs the trained model of `red_cube`"), "{p:?}");
+    // The program's own workspace (runs/panda-blocks) is where it looks by default.
+    let own = check_program(&programs.join("teach-all.yaml"), &shipped_skills());
+    assert!(own.report.is_ok());
 }
 
 #[test]
@@ -46,7 +117,9 @@ fn every_invalid_program_gives_the_problems_it_expects() {
             .filter_map(|l| l.strip_prefix("# expect: "))
             .collect();
         assert!(!expected.is_empty(), "{} expects nothing", f.display());
-        let checked = check_program(&f, &shipped_skills());
+        // Every block taught and trained but the pink star.
+        let others: Vec<&str> = BLOCKS.iter().copied().filter(|b| *b != "pink_star").collect();
+        let checked = check_program_in(&f, &shipped_skills(), Some(&workspace("corpus", &others)));
         // Positions relative to the file: "line:column: message".
         let got: Vec<String> = checked
             .report
