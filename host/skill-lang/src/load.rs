@@ -57,6 +57,7 @@ pub fn parse_file(path: &Path, report: &mut Report) -> Option<Node> {
 /// Every skill in `dirs` (each `*.yaml`), in file-name order; a name defined twice is a problem.
 pub fn load_skills(dirs: &[PathBuf], report: &mut Report) -> Vec<SkillDef> {
     let mut by_name: BTreeMap<String, SkillDef> = BTreeMap::new();
+    let primitives: Vec<String> = crate::primitives::all().into_iter().map(|p| p.name).collect();
     for dir in dirs {
         let mut files: Vec<PathBuf> = match std::fs::read_dir(dir) {
             Ok(rd) => rd
@@ -74,7 +75,7 @@ pub fn load_skills(dirs: &[PathBuf], report: &mut Report) -> Vec<SkillDef> {
                 continue;
             };
             let name = s.name.as_str().to_string();
-            if crate::primitives::all().iter().any(|p| p.name == name) {
+            if primitives.contains(&name) {
                 report.at(
                     s.name.span(),
                     format!("`{name}` is a primitive of the host; name the skill otherwise"),
