@@ -8,6 +8,7 @@ params:
   plugin: {type: enum, values: [vision-grasp, template-match], default: vision-grasp}
   timeout_s: {type: number, default: 20, doc: how long the servo may take}
   lift_m: {type: number, default: 0.1}
+  config: {type: string, default: "", doc: "the plugin's settings, YAML (docs/plugins.md), e.g. '{rotation_max_deg: 0}' for no rotation search"}
 steps:
   - call: load_demo
     with: {object: "${object}"}
@@ -17,7 +18,7 @@ steps:
   - call: move_to
     with: {pose: "${demo.hover_pose}"}
   - call: servo
-    with: {object: "${object}", plugin: "${plugin}", timeout_s: "${timeout_s}"}
+    with: {object: "${object}", plugin: "${plugin}", timeout_s: "${timeout_s}", config: "${config}"}
   - call: descend
     with: {height: "${demo.grasp_height}"}
   - call: gripper

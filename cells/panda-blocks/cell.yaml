@@ -52,18 +52,21 @@ poses:                            # named tool poses, pointing straight down
 
 plugins:                          # the sandbox of every vision plugin (docs/plugins.md)
   memory_mb: 256                  # linear memory cap per instance
-  step_budget_ms: 100             # one step longer than this is cut off (a 30 Hz tick is 33)
+  step_budget_ms: 2000            # one step longer than this is cut off and the arm stopped; a
+                                  # whole-frame search (a pick's first step, or after a loss)
+                                  # takes ~0.3 s on 2 idle cores and >1 s under load; tracking
+                                  # steps ~8 ms (docs/benchmarks.md)
   configure_budget_ms: 10000      # instantiation + configure (parsing the model)
 
 blocks:
   - {id: block01, name: red_cube, shape: cube, color: red, size_mm: [40, 40, 40], lookalike: block02}
-  - {id: block02, name: red_cuboid, shape: cuboid, color: red, size_mm: [40, 60, 30], lookalike: block01}
+  - {id: block02, name: red_cuboid, shape: cuboid, color: red, size_mm: [40, 60, 30], lookalike: block01, grasp_yaw_deg: 90}
   - {id: block03, name: blue_cylinder, shape: cylinder, color: blue, size_mm: [45, 45, 40], lookalike: block04}
   - {id: block04, name: blue_hexagon, shape: hexagonal prism, color: blue, size_mm: [52, 45, 40], lookalike: block03}
   - {id: block05, name: green_triangle, shape: triangular prism, color: green, size_mm: [55, 48, 30]}
   - {id: block06, name: yellow_half_cylinder, shape: half cylinder, color: yellow, size_mm: [60, 30, 30]}
   - {id: block07, name: orange_cross, shape: cross, color: orange, size_mm: [60, 60, 30]}
-  - {id: block08, name: purple_l, shape: L block, color: purple, size_mm: [60, 40, 30]}
+  - {id: block08, name: purple_l, shape: L block, color: purple, size_mm: [60, 40, 30], grasp_yaw_deg: 90}
   - {id: block09, name: pink_star, shape: star prism, color: pink, size_mm: [61, 58, 25]}
   - {id: block10, name: teal_pentagon, shape: pentagonal prism, color: teal, size_mm: [53, 51, 35]}
 

@@ -44,6 +44,17 @@ pub struct DemoRecord {
     /// Opening of the gripper around the object at the grasp, m, when known.
     #[serde(default)]
     pub grasp_width: Option<f64>,
+    /// Where the object lay, by the simulator's ground truth (a demonstration taught in a
+    /// simulator by its scripted operator): `[x, y]` of its centre, m, and its turn, degrees.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub object_truth: Option<ObjectPlace>,
+}
+
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ObjectPlace {
+    pub xy: [f64; 2],
+    pub yaw_deg: f64,
 }
 
 #[derive(Debug, thiserror::Error)]

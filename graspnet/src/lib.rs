@@ -11,6 +11,7 @@
 pub mod atomic;
 pub mod demo;
 pub mod frame;
+pub mod likeness;
 pub mod model;
 pub mod recipe;
 pub mod reptile;
@@ -28,3 +29,4 @@ pub mod export;
 pub mod map;
 pub mod pipeline;
 pub mod plot;
+pub mod progress;

@@ -4,9 +4,9 @@
 use anyhow::Context;
 use clap::{Parser, Subcommand};
 use graspnet::demo::{Demo, load_all};
+use graspnet::progress::bar;
 use graspnet::recipe::{Job, JobProgress, Recipe};
 use graspnet::train::Progress;
-use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -167,18 +167,6 @@ fn split(demos: Vec<Demo>, object: &str, root: &Path) -> anyhow::Result<(Demo, V
     Ok((target, others))
 }
 
-fn bar(len: u64, what: &str) -> ProgressBar {
-    let b = ProgressBar::new(len);
-    b.set_style(
-        ProgressStyle::with_template(&format!(
-            "{what:>8} [{{bar:30}}] {{pos}}/{{len}} {{msg}} ({{elapsed}}, eta {{eta}})"
-        ))
-        .expect("valid template")
-        .progress_chars("=> "),
-    );
-    b
-}
-
 fn main() -> anyhow::Result<()> {
     tracing_subscriber::fmt().with_writer(std::io::stderr).init();
     let cli = Cli::parse();
@@ -306,10 +294,10 @@ fn main() -> anyhow::Result<()> {
                     model
                 }
             };
-            let crop: Vec<f32> = (0..3 * 128 * 128)
+            let crop: Vec<f32> = (0..3 * 128 * 128u64)
                 .map(|i| ((i * 7919) % 1000) as f32 / 500.0 - 1.0)
                 .collect();
-            let frame: Vec<f32> = (0..3 * 480 * 640)
+            let frame: Vec<f32> = (0..3 * 480 * 640u64)
                 .map(|i| ((i * 104_729) % 1000) as f32 / 500.0 - 1.0)
                 .collect();
             let (onnx, diff) = graspnet::export::export_checked(&model, &meta, &crop, &frame, (480, 640))?;
@@ -387,8 +375,7 @@ fn main() -> anyhow::Result<()> {
             job.symmetry_aware = !no_symmetry;
             job.cache_dir = Some(out.join("cache"));
             let stop = interrupt_flag()?;
-            let (meta_bar, train_bar) = (bar(job.meta.outer_iterations as u64, "meta"), bar(0, "train"));
-            let (mut loss, mut acc) = (f32::NAN, f64::NAN);
+            let mut bars = graspnet::progress::Bars::new(job.meta.outer_iterations);
             let written = graspnet::pipeline::train_and_export(
                 &job,
                 &target,
@@ -399,26 +386,9 @@ fn main() -> anyhow::Result<()> {
                 },
                 &device,
                 &stop,
-                &mut |p| match p {
-                    JobProgress::Meta(m) => {
-                        meta_bar.set_position(m.iteration as u64);
-                        meta_bar.set_message(format!("loss {:.3}", m.loss));
-                    }
-                    JobProgress::Train(Progress::Step {
-                        iteration,
-                        of,
-                        loss: l,
-                    }) => {
-                        train_bar.set_length(of as u64);
-                        train_bar.set_position(iteration as u64);
-                        loss = l;
-                        train_bar.set_message(format!("loss {loss:.3} val {acc:.3}"));
-                    }
-                    JobProgress::Train(Progress::Validated { accuracy, .. }) => acc = accuracy,
-                },
+                &mut |p| bars.observe(p),
             )?;
-            meta_bar.finish_and_clear();
-            train_bar.finish();
+            bars.finish();
             let c = &written.card;
             let test = c
                 .test_accuracy

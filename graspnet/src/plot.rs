@@ -87,6 +87,56 @@ pub fn curves(path: &Path, title: &str, series: &[(String, Vec<(usize, f64)>)]) 
     save(path, w, h, buffer)
 }
 
+/// Vertical bars, one per `(label, value, note)`, on a value axis from 0 to `y_max`; the label
+/// and the note are written above each bar (for the evaluation: success by bin, histograms).
+pub fn bars(
+    path: &Path,
+    title: &str,
+    y_desc: &str,
+    y_max: f64,
+    bars: &[(String, f64, String)],
+) -> anyhow::Result<()> {
+    register_font()?;
+    let (w, h) = (800u32, 450u32);
+    let n = bars.len().max(1) as f64;
+    let mut buffer = vec![255u8; (w * h * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut buffer, (w, h)).into_drawing_area();
+        root.fill(&WHITE)?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, ("sans-serif", 22))
+            .margin(16)
+            .x_label_area_size(10)
+            .y_label_area_size(56)
+            .build_cartesian_2d(0.0..n, 0.0..y_max * 1.18)?;
+        chart
+            .configure_mesh()
+            .disable_x_mesh()
+            .x_labels(0)
+            .y_desc(y_desc)
+            .label_style(("sans-serif", 15))
+            .draw()?;
+        let colour = RGBColor(31, 119, 180);
+        for (i, (label, value, note)) in bars.iter().enumerate() {
+            let x = i as f64;
+            chart.draw_series(std::iter::once(Rectangle::new(
+                [(x + 0.15, 0.0), (x + 0.85, *value)],
+                colour.filled(),
+            )))?;
+            for (k, text) in [label, note].into_iter().enumerate() {
+                let y = value + y_max * (0.1 - 0.05 * k as f64);
+                chart.draw_series(std::iter::once(Text::new(
+                    text.clone(),
+                    (x + 0.15, y),
+                    ("sans-serif", 15).into_font(),
+                )))?;
+            }
+        }
+        root.present()?;
+    }
+    save(path, w, h, buffer)
+}
+
 fn save(path: &Path, w: u32, h: u32, buffer: Vec<u8>) -> anyhow::Result<()> {
     let img = image::RgbImage::from_raw(w, h, buffer).expect("buffer of the image's size");
     let tmp = path.with_extension("png.tmp");
@@ -113,8 +163,18 @@ fn heat(p: f32) -> RGBColor {
     RGBColor(mix(a.1.0, b.1.0), mix(a.1.1, b.1.1), mix(a.1.2, b.1.2))
 }
 
-/// The frame with the activation map laid over it (each cell a translucent square where its
-/// receptive field is centred), the peak marked, and an arrow from the image centre to it.
+/// A score map over a frame: cell (i, j) is centred on pixel (offset + stride * j,
+/// offset + stride * i); values 0..1, row-major.
+#[derive(Debug, Clone, Copy)]
+pub struct Grid<'a> {
+    pub width: usize,
+    pub height: usize,
+    pub values: &'a [f32],
+    pub stride: f32,
+    pub offset: f32,
+}
+
+/// The frame with GraspNet's activation map laid over it (see [`overlay_grid`]).
 pub fn overlay(
     path: &Path,
     frame: &Frame,
@@ -122,17 +182,41 @@ pub fn overlay(
     peak: &Peak,
     caption: &str,
 ) -> anyhow::Result<()> {
+    let grid = Grid {
+        width: map.width,
+        height: map.height,
+        values: &map.data,
+        stride: STRIDE as f32,
+        offset: ActivationMap::cell_centre(0, 0).0,
+    };
+    overlay_grid(path, &frame.to_rgb8(), &grid, peak, caption)
+}
+
+/// The frame with a score map laid over it (each cell above 0.05 a translucent square where
+/// its receptive field is centred), the peak marked, and an arrow from the image centre to it:
+/// where the servo is heading.
+pub fn overlay_grid(
+    path: &Path,
+    rgb: &image::RgbImage,
+    map: &Grid,
+    peak: &Peak,
+    caption: &str,
+) -> anyhow::Result<()> {
     register_font()?;
-    let (w, h) = (frame.width as u32, frame.height as u32);
-    let mut buffer = frame.to_rgb8().into_raw();
+    let (w, h) = rgb.dimensions();
+    let mut buffer = rgb.as_raw().clone();
     {
         let root = BitMapBackend::with_buffer(&mut buffer, (w, h)).into_drawing_area();
-        let half = STRIDE as i32 / 2;
+        let half = (map.stride / 2.0).max(1.0) as i32;
         for i in 0..map.height {
             for j in 0..map.width {
-                let (u, v) = ActivationMap::cell_centre(i, j);
-                let (u, v) = (u as i32, v as i32);
-                let p = map.at(i, j);
+                let u = (map.offset + map.stride * j as f32) as i32;
+                let v = (map.offset + map.stride * i as f32) as i32;
+                let p = map.values[i * map.width + j].clamp(0.0, 1.0);
+                // Leave the frame itself where the map says nothing: the heat stands out.
+                if p < 0.05 {
+                    continue;
+                }
                 root.draw(&Rectangle::new(
                     [(u - half, v - half), (u + half, v + half)],
                     heat(p).mix(0.25 + 0.35 * p as f64).filled(),

@@ -12,7 +12,10 @@
 //!   far (anywhere, any turn) 40%, near miss (8-24 px off, turned like a positive) 20%,
 //!   partly in view (40-90 px off) 15%, turned (centred, 5-15 degrees) 15%, turned far
 //!   (centred, any turn beyond the margin) 10%;
-//!   with the multi scheme a quarter of the negatives are instead other objects' positives.
+//!   with the multi scheme `OTHER_SHARE` of the negatives are instead other objects (the paper:
+//!   their positives), any part of them within `OTHER_SHIFT` px of their centre, turned any
+//!   way, look-alikes (by colour, crate::likeness) drawn more often (beyond the paper: the
+//!   rotation search shows the network every object at every turn).
 //! - every sample: brightness and contrast factors uniform in [0.5, 1.5].
 //!
 //! Each sample is drawn from its own ChaCha8 stream keyed by (seed, stream, index), so the
@@ -25,18 +28,24 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
-/// Bumped whenever what a sample is changes (2: shifted positives), so that weights cached
+/// Bumped whenever what a sample is changes (2: shifted positives; 3: shifted and turned other
+/// objects), so that weights cached
 /// from other samples (Reptile's meta-weights) are not reused.
-pub const LABELS_VERSION: u32 = 2;
-pub const POSITIVE_ROTATION: f32 = 3.0;
+pub const LABELS_VERSION: u32 = 3;
+pub const POSITIVE_ROTATION: f32 = 5.0;
 /// With the plugin's 8 px map every position lies within 4 px of a cell on each axis; a
 /// network shifted by this much still answers there (4 px made training too slow to settle).
-pub const POSITIVE_SHIFT: f32 = 3.0;
+pub const POSITIVE_SHIFT: f32 = 4.0;
 pub const POSITION_MARGIN: f32 = 8.0;
-pub const ROTATION_MARGIN: f32 = 5.0;
+pub const ROTATION_MARGIN: f32 = 8.0;
 const NEAR_MISS: (f32, f32) = (8.0, 24.0);
 const PARTIAL: (f32, f32) = (40.0, 90.0);
-const TURNED: (f32, f32) = (5.0, 15.0);
+const TURNED: (f32, f32) = (8.0, 18.0);
+/// How far off another object's centre its negatives may lie: within its own extent, short
+/// of where its demonstration frame shows other blocks (taught 8.5 cm, ~100 px, apart).
+const OTHER_SHIFT: f32 = 40.0;
+/// The fraction of negatives that are other objects (multi scheme).
+const OTHER_SHARE: f32 = 0.4;
 pub const BRIGHTNESS: (f32, f32) = (0.5, 1.5);
 pub const CONTRAST: (f32, f32) = (0.5, 1.5);
 
@@ -92,6 +101,8 @@ pub struct Sampler<'a> {
     symmetry: Symmetry,
     scheme: Scheme,
     seed: u64,
+    /// Cumulative draw weights of `others` (look-alikes more often; crate::likeness).
+    others_cdf: Vec<f32>,
 }
 
 fn uniform(rng: &mut ChaCha8Rng, (lo, hi): (f32, f32)) -> f32 {
@@ -106,12 +117,21 @@ impl<'a> Sampler<'a> {
         scheme: Scheme,
         seed: u64,
     ) -> Self {
+        let mut acc = 0.0;
+        let others_cdf = crate::likeness::draw_weights(target, &others)
+            .into_iter()
+            .map(|w| {
+                acc += w;
+                acc
+            })
+            .collect();
         Self {
             target,
             others,
             symmetry,
             scheme,
             seed,
+            others_cdf,
         }
     }
 
@@ -159,12 +179,20 @@ impl<'a> Sampler<'a> {
         }
         let mut pick: f32 = rng.random();
         if self.scheme == Scheme::Multi && !self.others.is_empty() {
-            if pick < 0.25 {
-                let k = rng.random_range(0..self.others.len());
-                let a = uniform(&mut rng, (-POSITIVE_ROTATION, POSITIVE_ROTATION));
-                return spec(Kind::Other, k + 1, self.others[k].centre(), a);
+            if pick < OTHER_SHARE {
+                // Any part of it, turned any way: the rotation search shows the model every
+                // object at every turn, and one end of a cuboid, turned, is a cube's look-alike.
+                let x = rng.random::<f32>() * self.others_cdf.last().copied().unwrap_or(1.0);
+                let k = self.others_cdf.iter().position(|&c| x < c).unwrap_or(0);
+                let (cu, cv) = self.others[k].centre();
+                let (r, t) = (
+                    uniform(&mut rng, (0.0, OTHER_SHIFT)),
+                    uniform(&mut rng, (0.0, std::f32::consts::TAU)),
+                );
+                let at = (cu + r * t.cos(), cv + r * t.sin());
+                return spec(Kind::Other, k + 1, at, uniform(&mut rng, (-180.0, 180.0)));
             }
-            pick = (pick - 0.25) / 0.75;
+            pick = (pick - OTHER_SHARE) / (1.0 - OTHER_SHARE);
         }
         let any_turn = |rng: &mut ChaCha8Rng| uniform(rng, (-180.0, 180.0));
         let offset = |rng: &mut ChaCha8Rng, (lo, hi): (f32, f32)| {

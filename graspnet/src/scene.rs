@@ -34,3 +34,38 @@ pub fn load(dir: &Path) -> anyhow::Result<Vec<Scene>> {
         .map_err(|e| anyhow::anyhow!("{}: cannot read: {e}", path.display()))?;
     serde_yaml::from_str(&text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))
 }
+
+/// Where a plugin should point when the block lies at `block_pixel` turned `turned_deg` (as
+/// seen, counter-clockwise) against the demonstration, whose image centre was `demo_offset`
+/// from the block: that offset turned with the block. The plugins' convention
+/// (docs/plugins.md): R(a) (dx, dy) = (c dx + s dy, -s dx + c dy), v down.
+pub fn aim(block_pixel: [f64; 2], demo_offset: [f64; 2], turned_deg: f64) -> [f64; 2] {
+    let (s, c) = turned_deg.to_radians().sin_cos();
+    let [dx, dy] = demo_offset;
+    [block_pixel[0] + c * dx + s * dy, block_pixel[1] - s * dx + c * dy]
+}
+
+impl Scene {
+    /// The aim had the block been turned `extra_deg` more: for a symmetric block every
+    /// symmetric turn is as good an answer as the one the simulator used.
+    pub fn aim_turned(&self, extra_deg: f64) -> [f64; 2] {
+        let d = [
+            self.aim[0] - self.block_pixel[0],
+            self.aim[1] - self.block_pixel[1],
+        ];
+        aim(self.block_pixel, d, extra_deg)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_aim_turns_with_the_block() {
+        // The demonstration's centre 10 px right of the block; the block turned a quarter
+        // counter-clockwise as seen (v down): the aim is 10 px above it.
+        let a = aim([100.0, 100.0], [10.0, 0.0], 90.0);
+        assert!((a[0] - 100.0).abs() < 1e-9 && (a[1] - 90.0).abs() < 1e-9, "{a:?}");
+    }
+}

@@ -12,7 +12,7 @@ fn offset(spec: &Spec, centre: (f32, f32)) -> f32 {
 }
 
 #[test]
-fn positives_are_within_the_shift_and_3_degrees() {
+fn positives_are_within_the_shift_and_5_degrees() {
     let (target, others) = common::split("green_triangle");
     let frames = others.iter().map(|d| &d.frame).collect();
     let s = Sampler::new(&target.frame, frames, Symmetry::none(), Scheme::Multi, 1);
@@ -58,14 +58,14 @@ fn negatives_keep_their_margins_and_cover_every_kind() {
     let n = 20_000.0;
     let share = |k: &str| kinds.get(k).copied().unwrap_or(0) as f64 / n;
     println!("{kinds:?}");
-    // The documented mix: a quarter other objects, then 40/20/15/15/10 of the rest.
+    // The documented mix: 40% other objects, then 40/20/15/15/10 of the rest.
     for (k, want) in [
-        ("Other", 0.25),
-        ("Far", 0.30),
-        ("NearMiss", 0.15),
-        ("Partial", 0.1125),
-        ("Turned", 0.1125),
-        ("TurnedFar", 0.075),
+        ("Other", 0.40),
+        ("Far", 0.24),
+        ("NearMiss", 0.12),
+        ("Partial", 0.09),
+        ("Turned", 0.09),
+        ("TurnedFar", 0.06),
     ] {
         assert!(
             (share(k) - want).abs() < 0.02,
@@ -79,7 +79,22 @@ fn negatives_keep_their_margins_and_cover_every_kind() {
         .map(|i| s.spec(Stream::Train, i))
         .filter(|s| s.kind == Kind::Turned)
         .collect();
-    assert!(hard.iter().all(|h| (5.0..=15.0).contains(&h.angle.abs())));
+    assert!(hard.iter().all(|h| (8.0..=18.0).contains(&h.angle.abs())));
+    // Other objects: any part of them, turned any way, the look-alike most often.
+    let other: Vec<Spec> = (1..8000)
+        .step_by(2)
+        .map(|i| s.spec(Stream::Train, i))
+        .filter(|s| s.kind == Kind::Other)
+        .collect();
+    let cuboid = 1 + others.iter().position(|d| d.name() == "red_cuboid").unwrap();
+    let of_cuboid = other.iter().filter(|o| o.source == cuboid).count() as f64;
+    assert!(
+        of_cuboid / other.len() as f64 > 0.4,
+        "{of_cuboid} of {}",
+        other.len()
+    );
+    assert!(other.iter().any(|o| o.angle.abs() > 90.0));
+    assert!(other.iter().all(|o| offset(o, centre) <= 40.0 + 1e-3));
     let near: Vec<Spec> = (1..4000)
         .step_by(2)
         .map(|i| s.spec(Stream::Train, i))

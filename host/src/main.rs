@@ -1,9 +1,10 @@
 //! cellhost: runs YAML robot programs (teach, train, pick, place) against a cell.
 //!
-//! Today it checks programs (`cellhost check`): everything is parsed, resolved and type-checked
-//! before anything could move, and every problem is printed with file, line and column. Running
-//! them (`run`), the teach pendant (`jog`) and the JSON Schemas (`schema`) are issue 5's open
-//! part; they say so and fail, so that nothing presents itself as working.
+//! `check` parses, resolves and type-checks a program and every skill it uses, printing each
+//! problem with file, line and column; `run` does the same first (an invalid program moves
+//! nothing), then runs it against the cell with a report folder; `jog` is the teach pendant.
+//! Exit codes: 0 done, 1 invalid program, 3 a step failed, 130 Ctrl-C. `schema` writes JSON
+//! Schemas of the three file kinds for editors.
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -28,17 +29,102 @@ enum Command {
         #[arg(long)]
         workspace: Option<PathBuf>,
     },
-    /// Run a program (not written yet).
-    Run { program: PathBuf },
-    /// The terminal teach pendant (not written yet).
-    Jog,
-    /// Write JSON Schemas for programs, skills and cell.yaml (not written yet).
-    Schema,
+    /// Check a program, then run it against its cell, writing a report folder.
+    Run {
+        program: PathBuf,
+        #[arg(long = "skills")]
+        skills: Vec<PathBuf>,
+        /// Where the cell is, e.g. tcp/127.0.0.1:7447 (default: where cell.yaml says it listens).
+        #[arg(long)]
+        connect: Vec<String>,
+        /// Use this workspace (demos/, models/, reports/) instead of the program's.
+        #[arg(long)]
+        workspace: Option<PathBuf>,
+        /// Where the plugins' .wasm files are (default: the build's wasm32-wasip2/release).
+        #[arg(long)]
+        plugins: Option<PathBuf>,
+        /// Train for this many iterations instead of the recipe's (quick runs).
+        #[arg(long)]
+        train_iterations: Option<usize>,
+    },
+    /// The terminal teach pendant: move and turn the gripper with keys, Enter prints the pose.
+    Jog {
+        #[arg(long, default_value = concat!(env!("CARGO_MANIFEST_DIR"), "/../cells/panda-blocks/cell.yaml"))]
+        cell: PathBuf,
+        #[arg(long)]
+        connect: Vec<String>,
+    },
+    /// Measure against the simulator's ground truth: held-out scenes, a plugin's answers on them.
+    Eval {
+        #[command(subcommand)]
+        what: cellhost::eval::cli::EvalCommand,
+    },
+    /// Write JSON Schemas for programs, skills and cell.yaml, for editors (see the README).
+    Schema {
+        /// Folder for program.schema.json, skill.schema.json, cell.schema.json.
+        #[arg(long, default_value = "schemas")]
+        out: PathBuf,
+        /// Skill folders whose skills steps may call (default: the host's skills/).
+        #[arg(long = "skills")]
+        skills: Vec<PathBuf>,
+        /// The cell whose objects and named poses values may name.
+        #[arg(long, default_value = concat!(env!("CARGO_MANIFEST_DIR"), "/../cells/panda-blocks/cell.yaml"))]
+        cell: PathBuf,
+    },
 }
 
 /// The skills shipped with the host.
 fn default_skills() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../skills")
+}
+
+/// The plugins built by `cargo xtask setup`, next to this binary's build folder.
+fn default_plugins() -> PathBuf {
+    std::env::current_exe()
+        .ok()
+        .and_then(|e| Some(e.parent()?.parent()?.join("wasm32-wasip2/release")))
+        .unwrap_or_else(|| PathBuf::from("target/wasm32-wasip2/release"))
+}
+
+fn skills_or_default(skills: Vec<PathBuf>) -> Vec<PathBuf> {
+    if skills.is_empty() {
+        vec![default_skills()]
+    } else {
+        skills
+    }
+}
+
+fn jog(cell: &std::path::Path, connect: &[String]) -> anyhow::Result<()> {
+    let config = cell_config::CellConfig::load(cell)?;
+    let endpoints = cellhost::run::endpoints(&config, connect);
+    let mut c = cell_client::Cell::connect(&config, &endpoints)?;
+    c.interrupt_on(cellhost::run::interrupt_flag()?);
+    c.wait_alive(std::time::Duration::from_secs(10))?;
+    let pose = cellhost::pendant::jog(&c, &format!("cellhost jog: cell {}", config.id))?;
+    let [x, y, z] = pose.xyz();
+    println!(
+        "pose: {{xyz: [{x:.4}, {y:.4}, {z:.4}], yaw_deg: {:.1}}}",
+        pose.yaw().to_degrees()
+    );
+    Ok(())
+}
+
+fn schema(out: &std::path::Path, skills: &[PathBuf], cell: &std::path::Path) -> anyhow::Result<()> {
+    let config = cell_config::CellConfig::load(cell)?;
+    let mut report = skill_lang::diag::Report::default();
+    let skills = skill_lang::load::load_skills(skills, &mut report);
+    for d in &report.problems {
+        eprintln!("{d}");
+    }
+    anyhow::ensure!(report.is_ok(), "the skills have problems (above)");
+    let names = skill_lang::types::CellNames::of(&config);
+    let checker =
+        skill_lang::check::Checker::new(skill_lang::primitives::all(), &skills, names, Some(&config));
+    let calls: Vec<_> = checker.callables.values().cloned().collect();
+    for p in cellhost::schema::write(out, &calls, &config)? {
+        println!("{}", p.display());
+    }
+    Ok(())
 }
 
 fn main() -> ExitCode {
@@ -48,11 +134,7 @@ fn main() -> ExitCode {
             skills,
             workspace,
         } => {
-            let skills = if skills.is_empty() {
-                vec![default_skills()]
-            } else {
-                skills
-            };
+            let skills = skills_or_default(skills);
             let checked = skill_lang::load::check_program_in(&program, &skills, workspace.as_deref());
             for d in &checked.report.problems {
                 eprintln!("{d}");
@@ -79,9 +161,57 @@ fn main() -> ExitCode {
                 ExitCode::from(1)
             }
         }
-        Command::Run { .. } | Command::Jog | Command::Schema => {
-            eprintln!("cellhost: only `check` is implemented yet (issue 5); see docs/skills.md");
-            ExitCode::from(2)
+        Command::Run {
+            program,
+            skills,
+            connect,
+            workspace,
+            plugins,
+            train_iterations,
+        } => {
+            use cellhost::run::{Ended, RunArgs, run};
+            let args = RunArgs {
+                program,
+                skills: skills_or_default(skills),
+                connect,
+                workspace,
+                options: cellhost::ctx::RunOptions {
+                    plugins_dir: plugins.unwrap_or_else(default_plugins),
+                    train_iterations,
+                },
+            };
+            match run(args) {
+                Ok(Ended::Done) => ExitCode::SUCCESS,
+                Ok(Ended::Invalid) => ExitCode::from(1),
+                Ok(Ended::Failed) => ExitCode::from(3),
+                Ok(Ended::Interrupted) => ExitCode::from(130),
+                Err(e) => {
+                    eprintln!("cellhost: {e:#}");
+                    ExitCode::from(3)
+                }
+            }
         }
+        Command::Jog { cell, connect } => match jog(&cell, &connect) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => {
+                eprintln!("cellhost jog: {e:#}");
+                ExitCode::from(3)
+            }
+        },
+        Command::Eval { what } => match cellhost::eval::cli::run(what) {
+            Ok(true) => ExitCode::SUCCESS,
+            Ok(false) => ExitCode::from(2),
+            Err(e) => {
+                eprintln!("cellhost eval: {e:#}");
+                ExitCode::from(3)
+            }
+        },
+        Command::Schema { out, skills, cell } => match schema(&out, &skills_or_default(skills), &cell) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => {
+                eprintln!("cellhost schema: {e:#}");
+                ExitCode::from(1)
+            }
+        },
     }
 }

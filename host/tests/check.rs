@@ -58,8 +58,28 @@ fn an_invalid_program_fails_at_file_line_column() {
 }
 
 #[test]
-fn what_is_not_written_yet_says_so() {
-    let out = cellhost(&["run", "cells/panda-blocks/programs/sort.yaml"]);
-    assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("only `check` is implemented yet"));
+fn run_refuses_an_invalid_program_before_it_looks_for_the_cell() {
+    // Nothing listens on this port: a run that tried to connect would wait for the cell and
+    // fail differently.
+    let port = std::net::TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port();
+    let start = std::time::Instant::now();
+    let out = cellhost(&[
+        "run",
+        "host/skill-lang/tests/invalid/unknown-skill.yaml",
+        "--connect",
+        &format!("tcp/127.0.0.1:{port}"),
+    ]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("unknown-skill.yaml:7:11: no primitive or skill `pikc`"),
+        "{stderr}"
+    );
+    assert!(stderr.contains("nothing was sent to the cell"), "{stderr}");
+    assert!(!stderr.contains("no cell"), "{stderr}");
+    assert!(start.elapsed() < std::time::Duration::from_secs(5));
 }

@@ -1,2 +1,204 @@
-//! End-to-end tests of the whole product (cell + host + plugins as real processes) live here
-//! once the host exists (issue 5). The cell's own tests are in cells/panda-sim/tests/.
+//! The harness of the end-to-end tests: panda-sim and cellhost as real processes (the
+//! binaries `cargo xtask test` builds), talking zenoh on free 127.0.0.1 ports, and programs
+//! written into a temporary workspace.
+
+use cell_client::Cell;
+use cell_config::{CellConfig, ZenohMode};
+use cell_protocol::{Endpoints, ObjectTruth};
+use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, ExitStatus, Stdio};
+use std::sync::mpsc;
+use std::time::Duration;
+
+pub const T: Duration = Duration::from_secs(30);
+
+pub fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+pub fn cell_path() -> PathBuf {
+    root().join("cells/panda-blocks/cell.yaml")
+}
+
+pub fn cell() -> CellConfig {
+    CellConfig::load(cell_path()).expect("the panda-blocks cell.yaml loads")
+}
+
+/// A binary of the workspace, built next to this test (target/debug/).
+pub fn bin(name: &str) -> PathBuf {
+    let exe = std::env::current_exe().expect("the test's path");
+    let dir = exe.parent().and_then(Path::parent).expect("target/debug/deps/..");
+    let path = dir.join(name);
+    assert!(
+        path.exists(),
+        "{} is missing: build the binaries first (`cargo xtask test` does)",
+        path.display()
+    );
+    path
+}
+
+/// A running panda-sim on a free port; killed when dropped.
+pub struct Sim {
+    child: Child,
+    pub endpoint: String,
+    pub cell: CellConfig,
+}
+
+impl Sim {
+    pub fn start(clock: &str) -> Self {
+        let port = std::net::TcpListener::bind("127.0.0.1:0")
+            .and_then(|l| l.local_addr())
+            .expect("a free port")
+            .port();
+        let endpoint = format!("tcp/127.0.0.1:{port}");
+        let mut child = Command::new(bin("panda-sim"))
+            .arg("--cell")
+            .arg(cell_path())
+            .args(["--clock", clock, "--listen", &endpoint])
+            // A loaded test machine must not make lockstep time out and skip a command.
+            .args(["--lockstep-timeout-ms", "20000"])
+            .stdout(Stdio::piped())
+            .stderr(Stdio::inherit())
+            .spawn()
+            .expect("panda-sim starts");
+        let out = child.stdout.take().expect("piped");
+        let (tx, rx) = mpsc::channel();
+        std::thread::spawn(move || {
+            for line in BufReader::new(out).lines().map_while(Result::ok) {
+                if line.starts_with("panda-sim: ready") {
+                    let _ = tx.send(());
+                }
+            }
+        });
+        rx.recv_timeout(Duration::from_secs(60))
+            .expect("panda-sim says it is ready");
+        Self {
+            child,
+            endpoint,
+            cell: cell(),
+        }
+    }
+
+    pub fn client(&self) -> Cell {
+        let endpoints = Endpoints {
+            mode: ZenohMode::Peer,
+            listen: vec![],
+            connect: vec![self.endpoint.clone()],
+            multicast_scouting: false,
+        };
+        let c = Cell::connect(&self.cell, &endpoints).expect("zenoh session opens");
+        c.wait_alive(T).expect("the cell is alive");
+        c
+    }
+
+    /// Kills the simulator at once (SIGKILL), as a crash would.
+    pub fn kill(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+
+    /// Where the simulator says `object` is now.
+    pub fn truth(&self, c: &Cell, object: &str) -> ObjectTruth {
+        let id = &self.cell.block(object).expect("a block of the cell").id;
+        c.sim_truth(T)
+            .expect("sim/truth answers")
+            .objects
+            .into_iter()
+            .find(|o| o.id == *id)
+            .expect("the block is in the truth")
+    }
+}
+
+impl Drop for Sim {
+    fn drop(&mut self) {
+        self.kill();
+    }
+}
+
+/// A temporary workspace (demos/, models/, reports/) and the programs written into it.
+pub struct Workspace {
+    pub dir: tempfile::TempDir,
+}
+
+impl Default for Workspace {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl Workspace {
+    pub fn new() -> Self {
+        Self {
+            dir: tempfile::tempdir().expect("a temporary folder"),
+        }
+    }
+
+    pub fn path(&self) -> &Path {
+        self.dir.path()
+    }
+
+    /// Writes `programs/<name>.yaml` on the panda-blocks cell with these steps (YAML list).
+    pub fn program(&self, name: &str, steps: &str) -> PathBuf {
+        let dir = self.path().join("programs");
+        std::fs::create_dir_all(&dir).expect("programs/");
+        let path = dir.join(format!("{name}.yaml"));
+        let text = format!(
+            "program: {name}\ncell: {}\nworkspace: ..\nsteps:\n{steps}",
+            cell_path().display()
+        );
+        std::fs::write(&path, text).expect("the program is written");
+        path
+    }
+
+    /// The newest report folder.
+    pub fn last_report(&self) -> PathBuf {
+        let mut dirs: Vec<PathBuf> = std::fs::read_dir(self.path().join("reports"))
+            .expect("reports/")
+            .map(|e| e.expect("entry").path())
+            .collect();
+        dirs.sort();
+        dirs.pop().expect("a report folder")
+    }
+}
+
+/// `cellhost run <program> --connect <sim>` with more arguments.
+pub fn cellhost_run(program: &Path, sim: &Sim, extra: &[&str]) -> Command {
+    let mut c = Command::new(bin("cellhost"));
+    c.arg("run")
+        .arg(program)
+        .args(["--connect", &sim.endpoint])
+        .args(extra);
+    c
+}
+
+pub struct Finished {
+    pub status: ExitStatus,
+    /// Everything it wrote to stderr (the log).
+    pub log: String,
+}
+
+/// Runs the command to its end, calling `on_line` with each stderr line as it comes.
+pub fn watch(mut cmd: Command, mut on_line: impl FnMut(&str)) -> Finished {
+    let mut child = cmd
+        .stdout(Stdio::inherit())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("the command starts");
+    let err = child.stderr.take().expect("piped");
+    let mut log = String::new();
+    for line in BufReader::new(err).lines().map_while(Result::ok) {
+        eprintln!("{line}");
+        on_line(&line);
+        log.push_str(&line);
+        log.push('\n');
+    }
+    Finished {
+        status: child.wait().expect("it ends"),
+        log,
+    }
+}
+
+pub fn run(cmd: Command) -> Finished {
+    watch(cmd, |_| {})
+}

@@ -6,10 +6,12 @@ use crate::util::sh;
 use std::path::Path;
 use std::process::Command;
 
+mod first_pick;
 mod perception;
+pub mod report;
 mod train;
 
-#[derive(Clone, Copy, clap::ValueEnum)]
+#[derive(Clone, Copy, PartialEq, clap::ValueEnum)]
 pub enum Which {
     /// The simulated cell: physics, rendering, lockstep over zenoh.
     Sim,
@@ -17,6 +19,8 @@ pub enum Which {
     Train,
     /// One vision-plugin step in wasmtime against ONNX Runtime on the nine-plane batch.
     Perception,
+    /// The operator's wait: a new block taught, trained (Reptile) and picked, in a realtime cell.
+    FirstPick,
 }
 
 pub fn run(root: &Path, which: Which, seconds: f64) -> anyhow::Result<()> {
@@ -24,6 +28,7 @@ pub fn run(root: &Path, which: Which, seconds: f64) -> anyhow::Result<()> {
         Which::Sim => sim(root, seconds),
         Which::Train => train::run(root),
         Which::Perception => perception::run(root),
+        Which::FirstPick => first_pick::run(root),
     }
 }
 

@@ -1,17 +1,48 @@
-//! `cargo xtask demo`: the project's main job, as far as it goes today: start the simulated
-//! cell, hover the gripper over a block, save the wrist frame and an overview render.
+//! `cargo xtask demo`: the product end to end. Start the simulated cell (lockstep by default:
+//! deterministic; `--clock realtime` as a robot runs), run
+//! cells/panda-blocks/programs/demo.yaml with cellhost: teach all ten
+//! blocks, train GraspNet for the red cube, shuffle the table, pick the cube, drop it in a
+//! bin; then a picture of the cell and a short summary.
 
 use crate::cell::{build_tools, start_sim};
-use crate::util::sh;
+use crate::util::{cargo, last_report, sh};
+use anyhow::Context;
 use std::path::Path;
 use std::process::Command;
 
-pub fn run_demo(root: &Path, out: &Path) -> anyhow::Result<()> {
+/// Iterations of the demo's training. Measured on the demo's scene (docs/skills.md): multi
+/// models of the cube at 200 iterations find and pick it; at 300 and 512 they are so narrow
+/// that they do not see it 5 cm off and turned.
+const TRAIN_ITERATIONS: &str = "200";
+
+pub fn run_demo(root: &Path, clock: &str) -> anyhow::Result<()> {
     build_tools()?;
-    println!("demo: starting the simulated cell (panda-sim, MuJoCo, realtime clock)");
-    let (_sim, endpoint) = start_sim(root, "realtime")?;
-    println!("demo: cell up at {endpoint}; hovering the gripper over the red cube");
+    cargo(&["build", "--quiet", "-p", "cellhost"])?;
+    println!("demo: starting the simulated cell (panda-sim, MuJoCo, {clock} clock)");
+    let (_sim, endpoint) = start_sim(root, clock)?;
+    let program = root.join("cells/panda-blocks/programs/demo.yaml");
+    println!("demo: cellhost run {}", program.display());
+    let status = Command::new(root.join("target/debug/cellhost"))
+        .arg("run")
+        .arg(&program)
+        .args(["--connect", &endpoint, "--train-iterations", TRAIN_ITERATIONS])
+        .status()
+        .context("starting cellhost")?;
+    let report = last_report(&root.join("runs/demo/reports"))?;
+    let overview = report.join("overview.png");
     sh(Command::new(root.join("target/release/cellctl"))
-        .args(["--connect", &endpoint, "look-at", "red_cube", "--out"])
-        .arg(root.join(out)))
+        .args(["--connect", &endpoint, "render", "--camera", "overview", "--out"])
+        .arg(&overview))?;
+    let outcome = std::fs::read_to_string(report.join("outcome.json")).unwrap_or_default();
+    println!("\ndemo: {}", if status.success() { "done" } else { "FAILED" });
+    println!("  report:    {}", report.display());
+    println!("  log:       {}", report.join("log.txt").display());
+    println!("  overlays:  {}", report.join("overlays").display());
+    println!("  the cell:  {}", overview.display());
+    println!(
+        "  outcome:   {}",
+        outcome.split_whitespace().collect::<Vec<_>>().join(" ")
+    );
+    anyhow::ensure!(status.success(), "the demo program failed (see the log)");
+    Ok(())
 }

@@ -19,11 +19,13 @@ struct Cli {
 enum Command {
     /// Install what a fresh machine lacks (idempotent): MuJoCo library, wasm target, Python venv.
     Setup,
-    /// Setup, build, then run the demo: start the simulated cell and look at a block.
+    /// Setup, build, then run the demo: teach all ten blocks, train one, pick it from a
+    /// shuffled table and drop it in a bin (report in runs/demo/reports/).
     Demo {
-        /// Folder for the demo's output.
-        #[arg(long, default_value = "runs/demo")]
-        out: std::path::PathBuf,
+        /// The simulator's clock: lockstep (deterministic: the cell waits for the host) or
+        /// realtime (as a robot runs).
+        #[arg(long, default_value = "lockstep")]
+        clock: String,
     },
     /// Setup, then build and run the whole test suite.
     Test {
@@ -35,13 +37,17 @@ enum Command {
     /// (graspnet/tests/fixtures/demos) and the plugins' scenes
     /// (host/plugin-runtime/tests/fixtures/scenes).
     Fixtures,
-    /// Run benchmarks and print their figures (see docs/benchmarks.md).
+    /// Run benchmarks (default: all), print their figures and write each into its section of
+    /// docs/benchmarks.md with the date and the machine.
     Bench {
-        /// Which benchmark: `sim`, `train` or `perception`.
-        which: bench::Which,
-        /// Simulated seconds per measurement.
+        /// Which: `sim`, `train`, `perception`, `first-pick`.
+        which: Vec<bench::Which>,
+        /// Simulated seconds per measurement (sim).
         #[arg(long, default_value_t = 10.0)]
         seconds: f64,
+        /// Print only; leave docs/benchmarks.md as it is.
+        #[arg(long)]
+        no_write: bool,
     },
 }
 
@@ -50,9 +56,9 @@ fn main() -> anyhow::Result<()> {
     std::env::set_current_dir(&root)?;
     match Cli::parse().command {
         Command::Setup => setup::run(&root),
-        Command::Demo { out } => {
+        Command::Demo { clock } => {
             setup::run(&root)?;
-            demo::run_demo(&root, &out)
+            demo::run_demo(&root, &clock)
         }
         Command::Test { args } => {
             setup::run(&root)?;
@@ -62,9 +68,13 @@ fn main() -> anyhow::Result<()> {
             setup::run(&root)?;
             cell::record_fixtures(&root)
         }
-        Command::Bench { which, seconds } => {
+        Command::Bench {
+            which,
+            seconds,
+            no_write,
+        } => {
             setup::run(&root)?;
-            bench::run(&root, which, seconds)
+            bench::report::run(&root, &which, seconds, !no_write)
         }
     }
 }

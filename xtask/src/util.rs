@@ -53,3 +53,13 @@ pub fn locked_version(root: &Path, package: &str) -> anyhow::Result<String> {
     }
     bail!("{package} is not in Cargo.lock")
 }
+
+/// The newest report folder of a workspace's reports/ (their names begin with the UTC time).
+pub fn last_report(dir: &Path) -> anyhow::Result<PathBuf> {
+    let mut all: Vec<PathBuf> = std::fs::read_dir(dir)
+        .with_context(|| format!("no reports in {}", dir.display()))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .collect();
+    all.sort();
+    all.pop().context("no report folder")
+}

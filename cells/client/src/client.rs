@@ -6,12 +6,18 @@ use cell_config::CellConfig;
 use cell_protocol::*;
 use serde::Serialize;
 use serde::de::DeserializeOwned;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 use zenoh::Wait;
 use zenoh::handlers::{FifoChannelHandler, RingChannel, RingChannelHandler};
 use zenoh::pubsub::{Publisher, Subscriber};
 use zenoh::qos::CongestionControl;
-use zenoh::sample::Sample;
+use zenoh::sample::{Sample, SampleKind};
+
+/// Waits are cut into slices this long, so that a vanished cell or an interrupt is noticed
+/// within one slice rather than at the end of a long timeout.
+const SLICE: Duration = Duration::from_millis(10);
 
 #[derive(Debug, thiserror::Error)]
 pub enum CellError {
@@ -23,6 +29,10 @@ pub enum CellError {
     Refused(ErrorReply),
     #[error("the cell sent something this client cannot read: {0}")]
     Protocol(String),
+    #[error("the cell vanished (its liveliness token {key} is gone)")]
+    Lost { key: String },
+    #[error("interrupted")]
+    Interrupted,
 }
 
 impl CellError {
@@ -46,6 +56,11 @@ pub struct Cell {
     states: Subscriber<RingChannelHandler<Sample>>,
     events: Subscriber<FifoChannelHandler<Sample>>,
     twist: Publisher<'static>,
+    /// Set when the cell's liveliness token goes away (the process died, the link broke).
+    lost: Arc<AtomicBool>,
+    _alive: Subscriber<()>,
+    /// Set by the owner (Ctrl-C): every wait returns `Interrupted`.
+    interrupt: Arc<AtomicBool>,
 }
 
 impl Cell {
@@ -73,6 +88,14 @@ impl Cell {
             .express(true)
             .wait()
             .map_err(zerr)?;
+        let lost = Arc::new(AtomicBool::new(false));
+        let flag = lost.clone();
+        let _alive = session
+            .liveliness()
+            .declare_subscriber(keys.health())
+            .callback(move |s| flag.store(s.kind() == SampleKind::Delete, Ordering::SeqCst))
+            .wait()
+            .map_err(zerr)?;
         Ok(Self {
             session,
             keys,
@@ -80,7 +103,53 @@ impl Cell {
             states,
             events,
             twist,
+            lost,
+            _alive,
+            interrupt: Arc::new(AtomicBool::new(false)),
         })
+    }
+
+    /// Every wait of this client ends with [`CellError::Interrupted`] once `flag` is set.
+    pub fn interrupt_on(&mut self, flag: Arc<AtomicBool>) {
+        self.interrupt = flag;
+    }
+
+    /// Whether the cell's liveliness token went away after it was seen.
+    pub fn is_lost(&self) -> bool {
+        self.lost.load(Ordering::SeqCst)
+    }
+
+    /// Err when the cell vanished or the owner interrupted.
+    pub fn check(&self) -> Result<(), CellError> {
+        if self.interrupt.load(Ordering::SeqCst) {
+            return Err(CellError::Interrupted);
+        }
+        if self.is_lost() {
+            return Err(CellError::Lost {
+                key: self.keys.health(),
+            });
+        }
+        Ok(())
+    }
+
+    /// `recv` in slices until `timeout`, checking for a lost cell or an interrupt between them.
+    fn sliced<T>(
+        &self,
+        key: impl Fn() -> String,
+        timeout: Duration,
+        mut recv: impl FnMut(Duration) -> Result<Option<T>, CellError>,
+    ) -> Result<T, CellError> {
+        let deadline = Instant::now() + timeout;
+        loop {
+            self.check()?;
+            let left = deadline.saturating_duration_since(Instant::now());
+            if let Some(t) = recv(left.min(SLICE))? {
+                return Ok(t);
+            }
+            if left.is_zero() {
+                return Err(CellError::Timeout { key: key(), timeout });
+            }
+        }
     }
 
     pub fn keys(&self) -> &Keys {
@@ -116,14 +185,11 @@ impl Cell {
 
     /// The next frame to arrive (or the newest one not yet taken).
     pub fn next_frame(&self, timeout: Duration) -> Result<Frame, CellError> {
-        let sample = self
-            .frames
-            .recv_timeout(timeout)
-            .map_err(zerr)?
-            .ok_or_else(|| CellError::Timeout {
-                key: self.frames.key_expr().to_string(),
-                timeout,
-            })?;
+        let sample = self.sliced(
+            || self.frames.key_expr().to_string(),
+            timeout,
+            |t| self.frames.recv_timeout(t).map_err(zerr),
+        )?;
         let meta: FrameMeta = sample
             .attachment()
             .ok_or_else(|| CellError::Protocol("frame without attachment".into()))
@@ -161,14 +227,11 @@ impl Cell {
 
     /// The newest robot state (waits for one if none arrived yet).
     pub fn state(&self, timeout: Duration) -> Result<State, CellError> {
-        let sample = self
-            .states
-            .recv_timeout(timeout)
-            .map_err(zerr)?
-            .ok_or_else(|| CellError::Timeout {
-                key: self.keys.state(),
-                timeout,
-            })?;
+        let sample = self.sliced(
+            || self.keys.state(),
+            timeout,
+            |t| self.states.recv_timeout(t).map_err(zerr),
+        )?;
         decode(&sample.payload().to_bytes()).map_err(|e| CellError::Protocol(e.to_string()))
     }
 
@@ -234,10 +297,18 @@ impl Cell {
             .timeout(timeout)
             .wait()
             .map_err(zerr)?;
-        let reply = replies.recv().map_err(|_| CellError::Timeout {
-            key: key.to_string(),
-            timeout,
-        })?;
+        // The query's own timeout closes the channel; until then, poll in slices.
+        let reply = self.sliced(
+            || key.to_string(),
+            timeout + SLICE,
+            |t| match replies.recv_timeout(t) {
+                Ok(r) => Ok(r),
+                Err(_) => Err(CellError::Timeout {
+                    key: key.to_string(),
+                    timeout,
+                }),
+            },
+        )?;
         Ok(match reply.into_result() {
             Ok(sample) => Ok(sample.payload().to_bytes().into_owned()),
             Err(err) => Err(err.payload().to_bytes().into_owned()),
@@ -252,10 +323,7 @@ impl Cell {
     ) -> Result<R, CellError> {
         match self.query_raw(key, encode(req), timeout)? {
             Ok(bytes) => decode(&bytes).map_err(|e| CellError::Protocol(e.to_string())),
-            Err(bytes) => Err(match decode::<ErrorReply>(&bytes) {
-                Ok(e) => CellError::Refused(e),
-                Err(e) => CellError::Protocol(format!("unreadable error reply: {e}")),
-            }),
+            Err(bytes) => Err(error_reply(key, timeout, &bytes)),
         }
     }
 
@@ -359,5 +427,45 @@ impl StateRecorder {
             }
         }
         out
+    }
+}
+
+/// What an error reply means: the cell's refusal (JSON), or zenoh's own word that no reply came
+/// in time (the plain text `Timeout`: a queryable is given at most zenoh's routing timeout,
+/// 10 s by default, whatever the query asked for).
+fn error_reply(key: &str, timeout: Duration, bytes: &[u8]) -> CellError {
+    match decode::<ErrorReply>(bytes) {
+        Ok(e) => CellError::Refused(e),
+        Err(_)
+            if String::from_utf8_lossy(bytes)
+                .trim()
+                .eq_ignore_ascii_case("timeout") =>
+        {
+            CellError::Timeout {
+                key: key.to_string(),
+                timeout,
+            }
+        }
+        Err(e) => CellError::Protocol(format!("unreadable error reply: {e}")),
+    }
+}
+
+#[cfg(test)]
+mod error_reply_tests {
+    use super::*;
+
+    #[test]
+    fn zenoh_s_timeout_reply_is_a_timeout_and_garbage_is_a_protocol_error() {
+        let t = Duration::from_secs(30);
+        assert!(matches!(
+            error_reply("k", t, b"Timeout"),
+            CellError::Timeout { .. }
+        ));
+        assert!(matches!(
+            error_reply("k", t, b"\xff junk"),
+            CellError::Protocol(_)
+        ));
+        let refused = encode(&ErrorReply::new(cell_protocol::ErrorCode::BadRequest, "no"));
+        assert!(matches!(error_reply("k", t, &refused), CellError::Refused(_)));
     }
 }

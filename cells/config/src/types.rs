@@ -8,7 +8,7 @@ use std::path::PathBuf;
 /// The schema version this crate reads.
 pub const CELL_YAML_VERSION: u32 = 1;
 
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct CellConfig {
     /// Schema version; must be 1.
@@ -41,7 +41,7 @@ pub struct CellConfig {
     pub source: PathBuf,
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "lowercase")]
 pub enum ZenohMode {
     Peer,
@@ -49,7 +49,7 @@ pub enum ZenohMode {
     Router,
 }
 
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ZenohConfig {
     /// `peer` (direct), `client` (through a router) or `router`.
@@ -65,7 +65,7 @@ pub struct ZenohConfig {
     pub multicast_scouting: bool,
 }
 
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct CameraConfig {
     /// Name of the camera (the MJCF camera for a simulated cell).
@@ -80,14 +80,14 @@ pub struct CameraConfig {
     pub rate_hz: f64,
 }
 
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct TableConfig {
     /// Height of the table top in the base frame.
     pub height: f64,
 }
 
-#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Workspace {
     pub x: [f64; 2],
@@ -110,7 +110,7 @@ impl Workspace {
     }
 }
 
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Limits {
     /// Tool speed limit, m/s (twists are clamped to it, moves may not exceed it).
@@ -129,7 +129,7 @@ pub struct Limits {
 }
 
 /// The sandbox of a vision plugin (docs/plugins.md).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct PluginLimits {
     /// Cap on a plugin instance's linear memory, MiB.
@@ -150,7 +150,7 @@ impl Default for PluginLimits {
     }
 }
 
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct GripperConfig {
     /// Opening between the fingers when fully open, m.
@@ -163,7 +163,7 @@ pub struct GripperConfig {
     pub speed: f64,
 }
 
-#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct NamedPose {
     /// Tool centre point position, base frame.
@@ -173,7 +173,7 @@ pub struct NamedPose {
     pub yaw_deg: f64,
 }
 
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Block {
     /// Stable id, also the body name in the scene: `block01` .. `block10`.
@@ -187,9 +187,13 @@ pub struct Block {
     /// Id of a block that looks like this one (same colour, other shape or size).
     #[serde(default)]
     pub lookalike: Option<String>,
+    /// The turn of the gripper about the vertical, relative to the block, that a demonstrator
+    /// would choose to grasp it (degrees; at 0 the fingers close along the block's y axis).
+    #[serde(default)]
+    pub grasp_yaw_deg: f64,
 }
 
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SimConfig {
     /// The MJCF scene, relative to cell.yaml.
@@ -200,7 +204,7 @@ pub struct SimConfig {
     pub layout_area: LayoutArea,
 }
 
-#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct LayoutArea {
     pub x: [f64; 2],

@@ -20,7 +20,7 @@ fn the_panda_blocks_cell_loads() {
     assert_eq!(cell.blocks.len(), 10);
     assert_eq!(cell.block("red_cube").unwrap().id, "block01");
     assert_eq!(cell.block("block04").unwrap().name, "blue_hexagon");
-    assert_eq!(cell.plugins.step_budget_ms, 100);
+    assert_eq!(cell.plugins.step_budget_ms, 2000);
     assert!(
         cell.sim
             .as_ref()
@@ -85,7 +85,7 @@ fn values_that_cannot_be_right_name_their_field() {
         ),
         ("cx: 319.5", "cx: 1000", "camera"),
         ("memory_mb: 256", "memory_mb: 4", "plugins.memory_mb"),
-        ("step_budget_ms: 100", "step_budget_ms: 0", "plugins"),
+        ("step_budget_ms: 2000", "step_budget_ms: 0", "plugins"),
     ];
     for (from, to, field) in cases {
         let text = shipped().replacen(from, to, 1);

@@ -43,6 +43,9 @@ pub struct ArmLimits {
 struct MovePlan {
     start: Isometry3<f64>,
     goal: Isometry3<f64>,
+    /// The rotation from start to goal, world frame, axis x angle: the short way, or the long
+    /// way round where only that keeps the joints within their limits.
+    turn: Vector3<f64>,
     t0: f64,
     duration: f64,
 }
@@ -254,11 +257,48 @@ impl Arm {
         let goal = req.pose.isometry();
         let start = self.reference;
         // Walk the path in joint space before moving: a move that cannot finish never starts.
+        // A turn of the tool by about half a revolution may only fit the wrist's range one way
+        // round (a parallel gripper taught at yaw 180 from a home at yaw 0): the other is tried.
+        let short = rotation_error(&start.rotation, &goal.rotation);
+        let mut turn = short;
+        if let Err(e) = self.walk(&start, &goal, short) {
+            if short.norm() < std::f64::consts::FRAC_PI_2 {
+                return Err(e);
+            }
+            let long = short - short.normalize() * std::f64::consts::TAU;
+            if self.walk(&start, &goal, long).is_err() {
+                return Err(e);
+            }
+            turn = long;
+        }
+        let dist = (goal.translation.vector - start.translation.vector).norm();
+        let angle = turn.norm();
+        let duration = min_jerk_duration(dist, speed, self.limits.linear_accel).max(min_jerk_duration(
+            angle,
+            self.limits.angular_speed,
+            self.limits.angular_accel,
+        ));
+        self.motion = Motion::Move(MovePlan {
+            start,
+            goal,
+            turn,
+            t0: now,
+            duration,
+        });
+        Ok(())
+    }
+
+    /// Solves 20 waypoints of a move in joint space, each from the last, within the limits.
+    fn walk(
+        &mut self,
+        start: &Isometry3<f64>,
+        goal: &Isometry3<f64>,
+        turn: Vector3<f64>,
+    ) -> Result<(), ErrorReply> {
         let mut q = self.q_des;
         for k in 1..=20 {
             let s = k as f64 / 20.0;
-            let waypoint = interpolate(&start, &goal, s);
-            match self.kin.solve(&q, &waypoint, &self.rest) {
+            match self.kin.solve(&q, &interpolate(start, goal, turn, s), &self.rest) {
                 Some(next) => q = next,
                 None => {
                     return Err(ErrorReply::new(
@@ -271,19 +311,6 @@ impl Arm {
                 }
             }
         }
-        let dist = (goal.translation.vector - start.translation.vector).norm();
-        let angle = start.rotation.angle_to(&goal.rotation);
-        let duration = min_jerk_duration(dist, speed, self.limits.linear_accel).max(min_jerk_duration(
-            angle,
-            self.limits.angular_speed,
-            self.limits.angular_accel,
-        ));
-        self.motion = Motion::Move(MovePlan {
-            start,
-            goal,
-            t0: now,
-            duration,
-        });
         Ok(())
     }
 
@@ -356,10 +383,10 @@ impl Arm {
             Motion::Move(plan) => {
                 let tau = ((now - plan.t0) / plan.duration.max(1e-9)).clamp(0.0, 1.0);
                 let (s, ds) = min_jerk(tau);
-                self.reference = interpolate(&plan.start, &plan.goal, s);
+                self.reference = interpolate(&plan.start, &plan.goal, plan.turn, s);
                 let rate = ds / plan.duration.max(1e-9);
                 let dp = plan.goal.translation.vector - plan.start.translation.vector;
-                let dr = rotation_error(&plan.start.rotation, &plan.goal.rotation);
+                let dr = plan.turn;
                 if tau < 1.0 {
                     let ff = Vector6::new(dp.x, dp.y, dp.z, dr.x, dr.y, dr.z) * rate;
                     // Kept so that a stop in mid-move decelerates from the move's speed.
@@ -458,10 +485,11 @@ impl Arm {
 }
 
 /// Pose a fraction `s` of the way from `a` to `b`: straight line and slerp.
-fn interpolate(a: &Isometry3<f64>, b: &Isometry3<f64>, s: f64) -> Isometry3<f64> {
+/// The pose a share `s` along a move: straight in position, `turn` scaled by `s` in rotation.
+fn interpolate(a: &Isometry3<f64>, b: &Isometry3<f64>, turn: Vector3<f64>, s: f64) -> Isometry3<f64> {
     Isometry3::from_parts(
         a.translation.vector.lerp(&b.translation.vector, s).into(),
-        a.rotation.slerp(&b.rotation, s),
+        UnitQuaternion::from_scaled_axis(turn * s) * a.rotation,
     )
 }
 

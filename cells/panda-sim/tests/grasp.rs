@@ -5,14 +5,6 @@ mod common;
 use cell_protocol::{ClockRequest, GripperAction, Placement, Pose};
 use common::{Sim, T, park_all_but};
 
-/// The turn of the gripper a demonstrator would choose: close across the narrow side.
-fn grasp_yaw_deg(name: &str) -> f64 {
-    match name {
-        "red_cuboid" | "purple_l" => 90.0,
-        _ => 0.0,
-    }
-}
-
 #[test]
 fn each_block_is_held_while_lifted_10cm() {
     let sim = Sim::start("lockstep");
@@ -34,7 +26,7 @@ fn each_block_is_held_while_lifted_10cm() {
         let truth = c.sim_place(place, T).unwrap();
         let before = truth.objects.iter().find(|o| o.id == block.id).unwrap().clone();
         let [x, y, _] = before.pose.xyz();
-        let yaw = grasp_yaw_deg(&block.name).to_radians();
+        let yaw = block.grasp_yaw_deg.to_radians();
         let grasp_z = (before.top_z / 2.0 - 0.005).max(0.006) + table;
 
         c.gripper(GripperAction::Open, None, None, T).unwrap();

@@ -134,3 +134,32 @@ fn deadman_stops_the_arm_within_150ms_of_the_last_twist() {
     );
     assert!(moving_at_80ms > 0.045, "the arm stopped before the deadman time");
 }
+
+#[test]
+fn a_half_turn_that_fits_the_wrist_one_way_round_is_made_that_way() {
+    // A parallel gripper taught at yaw 180 is picked from a home at yaw 0: one of the two ways
+    // round takes the last joint past its limit, the other does not.
+    let sim = Sim::start("lockstep");
+    let c = sim.client();
+    let z = sim.cell.table.height + sim.cell.hover_height;
+    for yaw in [180.0f64, -180.0, 175.0, -175.0] {
+        c.sim_reset(Some(1), T).unwrap();
+        let target = Pose::top_down([0.42, 0.0, z], yaw.to_radians());
+        let done = c
+            .move_to(target, None, T)
+            .unwrap_or_else(|e| panic!("yaw {yaw}: {e}"));
+        let off = done
+            .pose
+            .isometry()
+            .rotation
+            .angle_to(&target.isometry().rotation)
+            .to_degrees();
+        let moved = dist(&done.pose, &target)
+            .iter()
+            .map(|v| v.abs())
+            .fold(0.0, f64::max);
+        println!("yaw {yaw}: reached within {off:.2} deg and {:.1} mm", moved * 1e3);
+        assert!(off < 1.0, "yaw {yaw}: ended {off:.2} deg from the target");
+        assert!(moved < 0.002, "yaw {yaw}: ended {moved} m from the target");
+    }
+}

@@ -20,14 +20,6 @@ use std::time::Duration;
 
 const T: Duration = Duration::from_secs(30);
 
-/// The turn of the gripper a demonstrator would choose: close across the narrow side.
-fn grasp_yaw_deg(name: &str) -> f64 {
-    match name {
-        "red_cuboid" | "purple_l" => 90.0,
-        _ => 0.0,
-    }
-}
-
 fn angle_gap(a: f64, b: f64) -> f64 {
     (a - b + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI
 }
@@ -77,6 +69,7 @@ fn main() -> anyhow::Result<()> {
             grasp_pose: grasp.0,
             hover_pose: frame.meta.ee_pose.0,
             grasp_width: closed.holding.then_some(closed.width),
+            object_truth: None,
         };
         save(&out.join(&block.name), &record, &frame.to_image())?;
         println!(
@@ -122,7 +115,7 @@ fn teach(
     // gripper's current one (a straight-line move turns the short way, and joint 7 has
     // limits).
     let now = c.fresh_state(T)?.ee_pose.yaw();
-    let want = (obj.yaw_deg + grasp_yaw_deg(&block.name)).to_radians();
+    let want = (obj.yaw_deg + block.grasp_yaw_deg).to_radians();
     let yaw = [want, want + std::f64::consts::PI, want - std::f64::consts::PI]
         .into_iter()
         .min_by(|a, b| angle_gap(*a, now).abs().total_cmp(&angle_gap(*b, now).abs()))

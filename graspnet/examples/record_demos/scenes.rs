@@ -100,14 +100,8 @@ pub fn record(c: &Cell, cell: &CellConfig, block: &Block, hover: Pose, dir: &Pat
         let frame = c.next_frame_after(done.stamp_ns, T)?;
         let seen = truth_of(c, &block.id)?;
         let turned = (seen.image.yaw_deg - taught.image.yaw_deg + 180.0).rem_euclid(360.0) - 180.0;
-        // The plugins' convention (docs/plugins.md): R(a) (dx, dy) = (c dx + s dy, -s dx + c dy),
-        // counter-clockwise as seen with v down.
-        let (s, co) = turned.to_radians().sin_cos();
         let p = seen.image.pixel;
-        let aim = [
-            p[0] + co * demo_offset.0 + s * demo_offset.1,
-            p[1] - s * demo_offset.0 + co * demo_offset.1,
-        ];
+        let aim = graspnet::scene::aim(p, [demo_offset.0, demo_offset.1], turned);
         let file = format!("scene-{n}.png");
         frame.to_image().save(dir.join(&file))?;
         println!(

@@ -1,10 +1,12 @@
-//! `cargo xtask bench perception`'s Rust side: tract native on the nine-plane batch, and one
-//! `step` of each plugin inside wasmtime on a 640x480 frame. One JSON line per measurement.
+//! `cargo xtask bench perception`'s Rust side: tract native on the nine-plane batch, one
+//! `step` of each plugin inside wasmtime on a 640x480 frame, and a hot swap of vision-grasp's
+//! model during a 30 Hz loop of steps. One JSON line per measurement.
 //!
 //!     perception-bench MODEL.onnx DEMO_FRAME.png TARGET_DIR [RUNS]
 
-use plugin_runtime::{Frame, Limits, Runtime};
+use plugin_runtime::{Frame, HotPlugin, Limits, Runtime, Source, SwapEvent};
 use std::path::Path;
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 use tract_onnx::prelude::*;
 
@@ -116,5 +118,73 @@ fn main() -> anyhow::Result<()> {
             }),
         );
     }
+    hot_swap(limits, &onnx, &frame, target)
+}
+
+/// Tracking steps at 30 Hz while a new model file is written beside them: how long until the
+/// new version takes over between two ticks, and the slowest tick meanwhile.
+fn hot_swap(limits: Limits, onnx: &[u8], frame: &Frame, target: &Path) -> anyhow::Result<()> {
+    let dir = std::env::temp_dir().join(format!("perception-bench-swap-{}", std::process::id()));
+    std::fs::create_dir_all(&dir)?;
+    // As the host runs it: compiled components cached on disk, so a new model is not a new
+    // compilation of the component.
+    let runtime = Arc::new(Runtime::new(Some(dir.join("cache")))?);
+    let (wasm, model) = (dir.join("vision_grasp.wasm"), dir.join("model.onnx"));
+    std::fs::copy(target.join("wasm32-wasip2/release/vision_grasp.wasm"), &wasm)?;
+    std::fs::write(&model, onnx)?;
+    let source = Source {
+        wasm,
+        model: model.clone(),
+        config: "confidence_floor: 0".into(),
+    };
+    let mut hot = HotPlugin::start(runtime, source, limits)?;
+    // Ticks (ms) before the write, while the new version was built, and its first.
+    let (mut before, mut building, mut first) = (vec![], vec![], None);
+    let mut written: Option<Instant> = None;
+    let mut swap_ms = None;
+    for _ in 0..1800 {
+        let t = Instant::now();
+        let swapped = matches!(hot.poll(), Some(SwapEvent::Swapped { .. }));
+        if swapped {
+            swap_ms = written.map(|w| w.elapsed().as_secs_f64() * 1e3);
+        }
+        hot.step(frame)?;
+        let ms = t.elapsed().as_secs_f64() * 1e3;
+        match (written, swapped) {
+            (None, _) => before.push(ms),
+            (Some(_), false) => building.push(ms),
+            (Some(_), true) => {
+                first = Some(ms);
+                break;
+            }
+        }
+        if before.len() == 30 && written.is_none() {
+            let tmp = model.with_extension("tmp");
+            std::fs::write(&tmp, onnx)?;
+            std::fs::rename(&tmp, &model)?;
+            written = Some(Instant::now());
+        }
+        std::thread::sleep(Duration::from_secs_f64(1.0 / 30.0).saturating_sub(t.elapsed()));
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+    let (swap_ms, first) = swap_ms
+        .zip(first)
+        .ok_or_else(|| anyhow::anyhow!("the new model never took over"))?;
+    report(
+        "hot swap: a new model on disk until it takes over (30 Hz loop)",
+        swap_ms,
+    );
+    report(
+        "hot swap: median tick before (poll + tracking step)",
+        median(before),
+    );
+    report(
+        "hot swap: slowest tick while the new version was built",
+        building.iter().copied().fold(0.0, f64::max),
+    );
+    report(
+        "hot swap: the new version's first tick (tracking from its warm-up step)",
+        first,
+    );
     Ok(())
 }

@@ -2,7 +2,10 @@
 //! plugin in the background whenever its component or model file changes. A rebuilt instance
 //! (compiled, instantiated and configured on another thread) takes over at the start of the
 //! next tick, so a running servo loop misses no tick; a rebuild that fails leaves the running
-//! instance in place and is reported.
+//! instance in place and is reported. Before it takes over, a rebuilt instance steps once on
+//! the newest frame the loop has seen: its first step is a whole-frame search (hundreds of ms)
+//! that would otherwise fall on a control tick, and after it the instance tracks; an instance
+//! that fails that step does not take over.
 
 use crate::error::PluginError;
 use crate::plugin::Plugin;
@@ -10,8 +13,9 @@ use crate::runtime::{Limits, Runtime};
 use crate::{Action, Frame};
 use notify::{RecursiveMode, Watcher};
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{Receiver, RecvTimeoutError, Sender, channel};
+use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 /// What a plugin is made from: the component, the model file handed to configure, settings.
@@ -35,6 +39,8 @@ pub struct HotPlugin {
     current: Plugin,
     version: u64,
     ready: Receiver<Result<Plugin, PluginError>>,
+    /// The newest frame a tick saw while a rebuild ran, for the rebuilt instance's first step.
+    latest: Arc<Newest>,
     _watcher: notify::RecommendedWatcher,
 }
 
@@ -76,9 +82,11 @@ impl HotPlugin {
                 .map_err(|e| watch_error(dir, e))?;
         }
         let (ready_tx, ready) = channel();
+        let latest = Arc::new(Newest::default());
+        let seen = latest.clone();
         std::thread::Builder::new()
             .name("plugin-rebuild".into())
-            .spawn(move || rebuild_loop(&runtime, &source, limits, &changed, &ready_tx))
+            .spawn(move || rebuild_loop(&runtime, &source, limits, &changed, &seen, &ready_tx))
             .map_err(|e| PluginError::Read {
                 path: "plugin-rebuild thread".into(),
                 source: e,
@@ -87,6 +95,7 @@ impl HotPlugin {
             current,
             version: 1,
             ready,
+            latest,
             _watcher: watcher,
         })
     }
@@ -107,6 +116,12 @@ impl HotPlugin {
 
     /// One control tick on the current instance (see `poll` for swaps).
     pub fn step(&mut self, frame: &Frame) -> Result<Action, PluginError> {
+        // Only while a rebuild runs: the copy is ~1 MB, and most ticks have no next version.
+        if self.latest.wanted.load(Ordering::Relaxed)
+            && let Ok(mut latest) = self.latest.frame.lock()
+        {
+            *latest = Some(frame.clone());
+        }
         self.current.step(frame)
     }
 
@@ -119,14 +134,24 @@ impl HotPlugin {
     }
 }
 
+/// The frame hand-over between the control loop and the rebuild thread.
+#[derive(Default)]
+struct Newest {
+    /// Set while a rebuild runs: only then do ticks keep a copy of their frame.
+    wanted: AtomicBool,
+    frame: Mutex<Option<Frame>>,
+}
+
 fn rebuild_loop(
     runtime: &Runtime,
     source: &Source,
     limits: Limits,
     changed: &Receiver<()>,
+    latest: &Newest,
     ready: &Sender<Result<Plugin, PluginError>>,
 ) {
     while changed.recv().is_ok() {
+        latest.wanted.store(true, Ordering::Relaxed);
         // Let the burst settle: every event until SETTLE passes quietly is the same change.
         loop {
             match changed.recv_timeout(SETTLE) {
@@ -135,7 +160,16 @@ fn rebuild_loop(
                 Err(RecvTimeoutError::Disconnected) => return,
             }
         }
-        if ready.send(build(runtime, source, limits)).is_err() {
+        let built = build(runtime, source, limits);
+        latest.wanted.store(false, Ordering::Relaxed);
+        let frame = latest.frame.lock().ok().and_then(|mut f| f.take());
+        let built = built.and_then(|mut plugin| {
+            if let Some(frame) = frame {
+                plugin.step(&frame)?;
+            }
+            Ok(plugin)
+        });
+        if ready.send(built).is_err() {
             return;
         }
     }

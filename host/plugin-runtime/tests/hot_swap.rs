@@ -5,7 +5,7 @@ mod common;
 
 use common::*;
 use plugin_runtime::{Frame, HotPlugin, Runtime, Source, SwapEvent};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
@@ -15,9 +15,16 @@ fn write_atomically(path: &Path, bytes: &[u8]) {
     std::fs::rename(&tmp, path).unwrap();
 }
 
-#[test]
-fn a_new_model_takes_over_between_ticks_and_a_broken_plugin_does_not() {
-    let d = scratch("swap");
+/// A misbehave plugin (model byte 3, so score 0.3) in a scratch folder, running as `mode`.
+struct Swapping {
+    hot: HotPlugin,
+    wasm: PathBuf,
+    model: PathBuf,
+    frame: Frame,
+}
+
+fn swapping(name: &str, mode: &str) -> Swapping {
+    let d = scratch(name);
     let (wasm, model) = (d.join("misbehave.wasm"), d.join("model.bin"));
     std::fs::copy(wasm_path(), &wasm).unwrap();
     std::fs::write(&model, [3]).unwrap();
@@ -25,15 +32,31 @@ fn a_new_model_takes_over_between_ticks_and_a_broken_plugin_does_not() {
     let source = Source {
         wasm: wasm.clone(),
         model: model.clone(),
-        config: "ok".into(),
+        config: mode.into(),
     };
-    let mut hot = HotPlugin::start(runtime, source, limits()).unwrap();
+    let hot = HotPlugin::start(runtime, source, limits()).unwrap();
     let frame = Frame {
         width: 64,
         height: 48,
         rgb: vec![0; 64 * 48 * 3],
         stamp_ns: 0,
     };
+    Swapping {
+        hot,
+        wasm,
+        model,
+        frame,
+    }
+}
+
+#[test]
+fn a_new_model_takes_over_between_ticks_and_a_broken_plugin_does_not() {
+    let Swapping {
+        mut hot,
+        wasm,
+        model,
+        frame,
+    } = swapping("swap", "ok");
 
     let mut scores = Vec::new();
     let mut refused = None;
@@ -89,4 +112,34 @@ fn a_new_model_takes_over_between_ticks_and_a_broken_plugin_does_not() {
 
 fn wasm_path() -> std::path::PathBuf {
     wasm("misbehave")
+}
+
+#[test]
+fn a_new_version_has_stepped_once_on_the_newest_frame_before_it_takes_over() {
+    let Swapping {
+        mut hot,
+        model,
+        frame,
+        ..
+    } = swapping("warm", "count");
+    let start = Instant::now();
+    for tick in 1.. {
+        assert!(
+            start.elapsed() < Duration::from_secs(20),
+            "the new model never took over"
+        );
+        let swapped = matches!(hot.poll(), Some(SwapEvent::Swapped { .. }));
+        let a = hot.step(&frame).unwrap();
+        if swapped {
+            // Its warm-up step (the whole-frame search of a real plugin) came before this one.
+            assert_eq!(a.score, 0.7);
+            assert_eq!(a.du, 2.0, "the new version's first tick is not its second step");
+            return;
+        }
+        assert_eq!(a.du, tick as f32);
+        if tick == 5 {
+            write_atomically(&model, &[7]);
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
 }

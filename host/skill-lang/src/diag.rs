@@ -74,6 +74,14 @@ impl Report {
         });
     }
 
+    /// `file:line:column` of `span`, for messages at run time.
+    pub fn place(&self, span: &Span) -> String {
+        match span.start() {
+            Some(m) => format!("{}:{}:{}", self.files[m.source()].display(), m.line(), m.column()),
+            None => "?".into(),
+        }
+    }
+
     pub fn is_ok(&self) -> bool {
         self.problems.is_empty()
     }

@@ -169,6 +169,12 @@ pub fn all() -> Vec<Signature> {
                     "",
                 ),
                 p("timeout_s", Number, Some("20"), ""),
+                p(
+                    "config",
+                    String,
+                    Some(""),
+                    "the plugin's settings, YAML (docs/plugins.md); empty: its defaults",
+                ),
             ],
             record(&[("pose", Pose), ("steps", Integer)]),
         ),

@@ -2,7 +2,8 @@
 //! `config` asks: `trap`, `loop` (never returns), `bomb` (allocates without end), `nan`
 //! (answers NaN), `error` (returns an error), `read` (tries to open a host file),
 //! `configure-loop` (never returns from configure); anything else: a well-formed action.
-//! The `model` bytes are echoed back as the score's tenths, so a test can tell versions apart.
+//! The `model` bytes are echoed back as the score's tenths, so a test can tell versions apart;
+//! `count` also answers, as `du`, how many steps this instance has taken, this one included.
 
 use std::cell::RefCell;
 
@@ -10,6 +11,7 @@ wit_bindgen::generate!({ path: "../../wit", world: "vision-plugin" });
 
 thread_local! {
     static MODE: RefCell<(String, f32)> = const { RefCell::new((String::new(), 0.0)) };
+    static STEPS: RefCell<u32> = const { RefCell::new(0) };
 }
 
 struct Plugin;
@@ -40,7 +42,15 @@ impl Guest for Plugin {
 
     fn step(frame: Frame) -> Result<Action, String> {
         let (mode, score) = MODE.with(|m| m.borrow().clone());
+        let steps = STEPS.with(|n| {
+            *n.borrow_mut() += 1;
+            *n.borrow()
+        });
         match mode.as_str() {
+            "count" => Ok(Action {
+                du: steps as f32,
+                ..action(score)
+            }),
             "trap" => panic!("misbehave: asked to trap"),
             "loop" => {
                 let mut x = frame.stamp_ns;

@@ -1,0 +1,106 @@
+//! What every primitive works with: the cell, its configuration, the workspace, the report,
+//! and how long to wait for the cell.
+
+use crate::report::Report;
+use cell_client::Cell;
+use cell_config::CellConfig;
+use cell_protocol::Twist;
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
+use std::time::Duration;
+
+/// How long a move, a gripper command or a query may take before the cell counts as stuck.
+pub const T: Duration = Duration::from_secs(60);
+
+/// A realtime cell's frames further apart than this (wall clock) mean the camera or the cell
+/// stalled.
+pub const STALE: Duration = Duration::from_millis(200);
+
+/// A lockstep cell renders each frame in answer to a command and takes what time its machine
+/// needs (a loaded 2-core machine rendering in software: a few hundred ms at worst); only a
+/// frame this late means it stalled.
+pub const STALE_LOCKSTEP: Duration = Duration::from_secs(3);
+
+/// Settings of a run that are not in the program.
+#[derive(Debug, Clone)]
+pub struct RunOptions {
+    /// Where the plugins' `.wasm` files are.
+    pub plugins_dir: PathBuf,
+    /// Train for this many iterations instead of the recipe's (quick runs, tests).
+    pub train_iterations: Option<usize>,
+}
+
+pub struct Ctx {
+    pub cell: Cell,
+    pub config: CellConfig,
+    pub workspace: PathBuf,
+    pub report: Report,
+    pub options: RunOptions,
+    /// Set by Ctrl-C.
+    pub stop: Arc<AtomicBool>,
+    runtime: Option<Arc<plugin_runtime::Runtime>>,
+}
+
+impl Ctx {
+    pub fn new(
+        cell: Cell,
+        config: CellConfig,
+        workspace: PathBuf,
+        report: Report,
+        options: RunOptions,
+        stop: Arc<AtomicBool>,
+    ) -> Self {
+        Self {
+            cell,
+            config,
+            workspace,
+            report,
+            options,
+            stop,
+            runtime: None,
+        }
+    }
+
+    pub fn demo_dir(&self, object: &str) -> PathBuf {
+        self.workspace.join("demos").join(object)
+    }
+
+    pub fn models_dir(&self) -> PathBuf {
+        self.workspace.join("models")
+    }
+
+    /// The plugin runtime, made on first use (compiled components are cached in the workspace).
+    pub fn runtime(&mut self) -> anyhow::Result<Arc<plugin_runtime::Runtime>> {
+        if self.runtime.is_none() {
+            let cache = self.workspace.join("cache").join("plugins");
+            self.runtime = Some(Arc::new(plugin_runtime::Runtime::new(Some(cache))?));
+        }
+        Ok(self.runtime.clone().expect("made above"))
+    }
+
+    /// Stops the arm: a zero twist (it also preempts a move in progress).
+    pub fn halt(&self) {
+        let _ = self.cell.twist(&Twist::zero());
+    }
+
+    /// A state taken after this call. The zero twist first is a command: a lockstep cell
+    /// advances one frame for it (and publishes states); a realtime one holds still.
+    pub fn state_now(&self) -> anyhow::Result<cell_protocol::State> {
+        self.halt();
+        Ok(self.cell.fresh_state(T)?)
+    }
+
+    /// The cell is a simulator only if it answers the simulator's keys; a real cell does not.
+    pub fn require_sim(&self, what: &str) -> anyhow::Result<()> {
+        anyhow::ensure!(
+            self.config.sim.is_some(),
+            "{what} runs only against a simulated cell; {} has no `sim` section",
+            self.config.source.display()
+        );
+        self.cell.sim_truth(Duration::from_secs(5)).map_err(|e| {
+            anyhow::anyhow!("{what} runs only against a simulator, and the cell did not answer as one: {e}")
+        })?;
+        Ok(())
+    }
+}

@@ -1,0 +1,14 @@
+//! `cellhost eval`: measuring what the cell promises, against the simulator's ground truth.
+//!
+//! - [`scenes`]: held-out scenes: a taught block moved and turned, other blocks around it
+//!   (its look-alike first), seen from the demonstration's hover pose; PNG + `scenes.yaml`
+//! - [`detect`]: a vision plugin's first answer on each scene (whole frame, every rotation):
+//!   does it point at the block and pick its rotation
+//! - [`episodes`]: grasp-success episodes: shuffle, `cellhost run` a pick, judge by the truth;
+//!   JSON lines (resumable) and a markdown summary with confidence intervals ([`stats`])
+
+pub mod cli;
+pub mod detect;
+pub mod episodes;
+pub mod scenes;
+pub mod stats;

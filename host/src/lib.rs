@@ -1,0 +1,19 @@
+//! cellhost: runs YAML robot programs (teach, train, pick, place) against a cell, over the
+//! cell protocol only (docs/architecture.md).
+//!
+//! - [`run`]: check, connect, run, stop the arm however it ends
+//! - [`exec`]: steps, skills and their scopes; [`value`]: arguments and `${...}`
+//! - [`prims`]: the native primitives (moves, gripper, teach, train, servo, simulator set-ups)
+//! - [`pendant`]: the terminal teach pendant; [`report`]: the run's report folder
+//! - [`ctx`]: what every primitive works with; [`schema`]: JSON Schemas for editors
+
+pub mod ctx;
+pub mod eval;
+pub mod exec;
+pub mod layout;
+pub mod pendant;
+pub mod prims;
+pub mod report;
+pub mod run;
+pub mod schema;
+pub mod value;

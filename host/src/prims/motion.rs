@@ -1,0 +1,102 @@
+//! Moves and the gripper: straight lines in the base frame, the tool pointing down.
+
+use crate::ctx::{Ctx, T};
+use crate::value::{Args, Value, record};
+use cell_protocol::{GripperAction, Pose};
+use std::f64::consts::{FRAC_PI_2, PI};
+
+fn go(ctx: &Ctx, pose: Pose, speed: Option<f64>) -> anyhow::Result<()> {
+    let done = ctx.cell.move_to(pose, speed, T)?;
+    ctx.report.log(format!(
+        "  reached {} in {:.2} s",
+        Value::Pose(done.pose),
+        done.duration_s
+    ));
+    Ok(())
+}
+
+fn here(ctx: &Ctx) -> anyhow::Result<Pose> {
+    Ok(ctx.state_now()?.ee_pose)
+}
+
+pub fn move_to(ctx: &mut Ctx, args: &Args) -> anyhow::Result<Option<Value>> {
+    go(ctx, args.pose("pose"), args.opt_num("speed"))?;
+    Ok(None)
+}
+
+pub fn move_by(ctx: &mut Ctx, args: &Args) -> anyhow::Result<Option<Value>> {
+    let p = here(ctx)?;
+    let [x, y, z] = p.xyz();
+    let to = Pose::top_down(
+        [x + args.num("dx"), y + args.num("dy"), z + args.num("dz")],
+        p.yaw() + args.num("dyaw_deg").to_radians(),
+    );
+    go(ctx, to, args.opt_num("speed"))?;
+    Ok(None)
+}
+
+/// Straight down (or up) to `height` above the table, keeping x and y. Two parallel fingers
+/// grasp the same either way round, so a tool turned more than 90 degrees from the home turn
+/// (a block taught at yaw 180, then turned further by the servo) first turns half a revolution
+/// where it is: near the end of the wrist's range the arm cannot follow a straight descent.
+pub fn descend(ctx: &mut Ctx, args: &Args) -> anyhow::Result<Option<Value>> {
+    let p = here(ctx)?;
+    let [x, y, z0] = p.xyz();
+    let mut yaw = p.yaw();
+    if yaw.abs() > FRAC_PI_2 {
+        yaw -= PI.copysign(yaw);
+        ctx.report.log(format!(
+            "  the gripper turns half a revolution first (to {:.1} deg), to keep the wrist in its range",
+            yaw.to_degrees()
+        ));
+        go(ctx, Pose::top_down([x, y, z0], yaw), None)?;
+    }
+    let z = ctx.config.table.height + args.num("height");
+    go(ctx, Pose::top_down([x, y, z], yaw), Some(0.1))?;
+    Ok(None)
+}
+
+pub fn lift(ctx: &mut Ctx, args: &Args) -> anyhow::Result<Option<Value>> {
+    let p = here(ctx)?;
+    let [x, y, z] = p.xyz();
+    go(
+        ctx,
+        Pose::top_down([x, y, z + args.num("by")], p.yaw()),
+        Some(0.1),
+    )?;
+    Ok(None)
+}
+
+pub fn gripper(ctx: &mut Ctx, args: &Args) -> anyhow::Result<Option<Value>> {
+    let action = match args.str("action") {
+        "open" => GripperAction::Open,
+        _ => GripperAction::Close,
+    };
+    if action == GripperAction::Close && ctx.config.sim.is_some() {
+        // Where everything was as the fingers began to close, for the evaluation (a closing
+        // gripper squares a block up, so the truth after it says little about the aim).
+        if let Ok(truth) = ctx.cell.sim_truth(T) {
+            ctx.report.json("truth-at-close.json", &truth);
+        }
+    }
+    let done = ctx.cell.gripper(action, args.opt_num("force"), None, T)?;
+    ctx.report.log(format!(
+        "  gripper at {:.1} mm{}",
+        done.width * 1e3,
+        if done.holding { ", holding" } else { "" }
+    ));
+    Ok(Some(record([
+        ("width", Value::Num(done.width)),
+        ("holding", Value::Bool(done.holding)),
+    ])))
+}
+
+pub fn check_holding(ctx: &mut Ctx) -> anyhow::Result<Option<Value>> {
+    let s = ctx.state_now()?;
+    anyhow::ensure!(
+        s.holding,
+        "not holding anything (the fingers are {:.1} mm apart)",
+        s.gripper_width * 1e3
+    );
+    Ok(Some(record([("width", Value::Num(s.gripper_width))])))
+}

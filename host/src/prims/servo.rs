@@ -1,0 +1,394 @@
+//! The closed visual-servo loop: every frame goes to the vision plugin, its action becomes a
+//! twist, until the plugin says aligned. Any failure (the plugin's, a stale frame stream, the
+//! cell vanishing, a timeout, Ctrl-C) stops the arm with a zero twist before it is reported.
+
+use crate::ctx::{Ctx, STALE, STALE_LOCKSTEP, T};
+use crate::value::{Args, Value, record};
+use anyhow::{Context, bail};
+use cell_client::Frame;
+use cell_config::CellConfig;
+use cell_protocol::{ClockMode, ClockRequest, Pose, Twist};
+use graspnet::map::Peak;
+use graspnet::plot::{Grid, overlay_grid};
+use plugin_runtime::{Action, HotPlugin, Limits, Source, SwapEvent};
+use serde::Serialize;
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+/// Proportional gains, 1/s: the share of the remaining error closed per second.
+const GAIN: f64 = 1.5;
+const YAW_GAIN: f64 = 1.5;
+const MAX_SPEED: f64 = 0.05;
+const MAX_YAW_RATE: f64 = 0.4;
+/// The plugin must say aligned on this many frames in a row.
+const ALIGNED_FRAMES: usize = 3;
+/// Not seen on this many frames in a row: the target is not there.
+const UNSEEN_FRAMES: usize = 15;
+/// While servoing in lockstep, the simulator waits this long for each step: a whole-frame
+/// search must not let the cell run on without its controller.
+const LOCKSTEP_PATIENCE_MS: u64 = 5_000;
+
+/// The twist that moves the camera towards what the plugin sees: image offsets to metres at
+/// the camera's height over the table, rotated from the image axes into the base frame (the
+/// image turns with the tool), and the yaw that cancels the target's apparent turn.
+pub fn control_twist(action: &Action, ee: &Pose, cell: &CellConfig) -> Twist {
+    if !action.seen {
+        return Twist::zero();
+    }
+    let metres_per_px = (ee.xyz()[2] - cell.table.height).max(0.05) / cell.camera.fx;
+    let yaw = ee.yaw();
+    // At yaw 0 the image has base +x right and base +y up (v points down).
+    let (right, down) = ([yaw.cos(), yaw.sin()], [yaw.sin(), -yaw.cos()]);
+    let (du, dv) = (action.du as f64, action.dv as f64);
+    let d = [
+        metres_per_px * (du * right[0] + dv * down[0]),
+        metres_per_px * (du * right[1] + dv * down[1]),
+    ];
+    let max = MAX_SPEED.min(cell.limits.linear_speed);
+    let (mut vx, mut vy) = (GAIN * d[0], GAIN * d[1]);
+    let speed = vx.hypot(vy);
+    if speed > max {
+        (vx, vy) = (vx * max / speed, vy * max / speed);
+    }
+    let max_w = MAX_YAW_RATE.min(cell.limits.angular_speed);
+    let wz = (YAW_GAIN * (action.yaw_deg as f64).to_radians()).clamp(-max_w, max_w);
+    Twist::new(vx, vy, 0.0, wz)
+}
+
+/// What a servo phase did, in the report as `servo-<object>-<n>.json`.
+#[derive(Debug, Default, Serialize)]
+struct Summary {
+    object: String,
+    plugin: String,
+    steps: usize,
+    /// Frames the camera published during the loop that the loop did not use.
+    frames_skipped: u64,
+    /// Of those, the frames that came while a step no longer than half a frame period ran:
+    /// the loop's own overhead. Zero when the loop uses every frame it can.
+    frames_skipped_by_fast_steps: u64,
+    cell_time_s: f64,
+    wall_s: f64,
+    loop_rate_hz: f64,
+    step_ms_median: f64,
+    step_ms_max: f64,
+    /// The first step searches the whole frame; the others track.
+    first_step_ms: f64,
+    /// Steps longer than a camera frame period (whole-frame searches: the first, and after
+    /// the plugin lost the target); each costs the frames that arrive meanwhile.
+    slow_steps: usize,
+    swaps: u64,
+    outcome: String,
+    last_action: Option<ActionJson>,
+}
+
+#[derive(Debug, Serialize)]
+struct ActionJson {
+    seen: bool,
+    du: f32,
+    dv: f32,
+    yaw_deg: f32,
+    aligned: bool,
+    score: f32,
+}
+
+impl From<&Action> for ActionJson {
+    fn from(a: &Action) -> Self {
+        Self {
+            seen: a.seen,
+            du: a.du,
+            dv: a.dv,
+            yaw_deg: a.yaw_deg,
+            aligned: a.aligned,
+            score: a.score,
+        }
+    }
+}
+
+fn plugin_frame(f: &Frame) -> plugin_runtime::Frame {
+    plugin_runtime::Frame {
+        width: f.meta.width,
+        height: f.meta.height,
+        rgb: f.rgb.clone(),
+        stamp_ns: f.meta.stamp_ns,
+    }
+}
+
+/// The component and the model it is configured with.
+fn source(ctx: &Ctx, plugin: &str, object: &str, config: &str) -> anyhow::Result<Source> {
+    let wasm = ctx
+        .options
+        .plugins_dir
+        .join(format!("{}.wasm", plugin.replace('-', "_")));
+    anyhow::ensure!(
+        wasm.exists(),
+        "the {plugin} plugin is not built: {} is missing (run `cargo xtask setup`)",
+        wasm.display()
+    );
+    let model: PathBuf = match plugin {
+        "template-match" => ctx.demo_dir(object).join("frame.png"),
+        _ => ctx.models_dir().join(format!("{object}.onnx")),
+    };
+    anyhow::ensure!(
+        model.exists(),
+        "{} is missing (teach and train {object} first)",
+        model.display()
+    );
+    Ok(Source {
+        wasm,
+        model,
+        config: config.to_string(),
+    })
+}
+
+pub fn servo(ctx: &mut Ctx, args: &Args) -> anyhow::Result<Option<Value>> {
+    let object = args.str("object").to_string();
+    let plugin = args.str("plugin").to_string();
+    let timeout = args.num("timeout_s");
+    let p = &ctx.config.plugins;
+    let limits = Limits {
+        memory_bytes: (p.memory_mb as usize) << 20,
+        call_budget: Duration::from_millis(p.step_budget_ms),
+        configure_budget: Duration::from_millis(p.configure_budget_ms),
+    };
+    let runtime = ctx.runtime()?;
+    let src = source(ctx, &plugin, &object, args.str("config"))?;
+    let started = Instant::now();
+    let mut hot = HotPlugin::start(runtime, src, limits).with_context(|| format!("loading {plugin}"))?;
+    ctx.report.log(format!(
+        "  {plugin} ready in {:.2} s (watching its files for a hot swap)",
+        started.elapsed().as_secs_f64()
+    ));
+    let lockstep = ctx.state_now()?.clock == ClockMode::Lockstep;
+    // The patience the simulator had before, given back afterwards.
+    let patience = match lockstep && ctx.config.sim.is_some() {
+        true => Some(patience(ctx, LOCKSTEP_PATIENCE_MS)?),
+        false => None,
+    };
+    let mut summary = Summary {
+        object: object.clone(),
+        plugin: plugin.clone(),
+        ..Default::default()
+    };
+    let mut phases = vec![];
+    let stale = if lockstep { STALE_LOCKSTEP } else { STALE };
+    let result = run_loop(ctx, &mut hot, timeout, stale, &mut summary, &mut phases);
+    ctx.halt();
+    overlays(ctx, &mut hot, phases);
+    if let Some(ms) = patience {
+        let _ = self::patience(ctx, ms);
+    }
+    summary.outcome = match &result {
+        Ok(_) => "aligned".into(),
+        Err(e) => format!("{e:#}"),
+    };
+    let n = std::fs::read_dir(&ctx.report.dir).map_or(0, |d| d.count());
+    ctx.report.json(&format!("servo-{object}-{n}.json"), &summary);
+    ctx.report.log(format!(
+        "  servo: {} steps in {:.2} s ({:.1} Hz; step median {:.1} ms, first {:.0} ms, {} longer than a frame); {} camera frames not used, {} of them after steps shorter than half a frame",
+        summary.steps,
+        summary.wall_s,
+        summary.loop_rate_hz,
+        summary.step_ms_median,
+        summary.first_step_ms,
+        summary.slow_steps,
+        summary.frames_skipped,
+        summary.frames_skipped_by_fast_steps
+    ));
+    let pose = result?;
+    ctx.report
+        .log(format!("  aligned over {object} at {}", Value::Pose(pose)));
+    Ok(Some(record([
+        ("pose", Value::Pose(pose)),
+        ("steps", Value::Int(summary.steps as i64)),
+    ])))
+}
+
+/// Sets how long a lockstep simulator waits for each command; returns what it was.
+fn patience(ctx: &Ctx, ms: u64) -> anyhow::Result<u64> {
+    let before = ctx.cell.sim_clock(ClockRequest::query(), T)?.lockstep_timeout_ms;
+    let at_least = ms.max(before);
+    ctx.cell.sim_clock(
+        ClockRequest {
+            lockstep_timeout_ms: Some(at_least),
+            ..ClockRequest::query()
+        },
+        T,
+    )?;
+    Ok(before)
+}
+
+fn run_loop(
+    ctx: &mut Ctx,
+    hot: &mut HotPlugin,
+    timeout_s: f64,
+    stale: Duration,
+    summary: &mut Summary,
+    phases: &mut Vec<Phase>,
+) -> anyhow::Result<Pose> {
+    // A command first: a lockstep cell renders its next frame for it.
+    ctx.cell.skip_frames();
+    ctx.halt();
+    let mut frame = ctx.cell.next_frame(Duration::from_secs(2))?;
+    let (t0, seq0, wall0) = (frame.meta.stamp_ns, frame.meta.seq, Instant::now());
+    let mut step_ms = vec![];
+    let (mut aligned, mut unseen) = (0, 0);
+    let mut phase = "";
+    loop {
+        ctx.cell.check()?;
+        match hot.poll() {
+            Some(SwapEvent::Swapped { version }) => {
+                summary.swaps += 1;
+                ctx.report.log(format!(
+                    "  plugin swapped: version {version} takes over at this tick"
+                ));
+            }
+            Some(SwapEvent::Refused(e)) => ctx.report.log(format!(
+                "  a changed plugin was refused, the running one goes on: {e}"
+            )),
+            None => {}
+        }
+        let pf = plugin_frame(&frame);
+        let t = Instant::now();
+        let action = hot
+            .step(&pf)
+            .map_err(|e| anyhow::anyhow!("the plugin failed, arm stopped: {e}"))?;
+        step_ms.push(t.elapsed().as_secs_f64() * 1e3);
+        summary.steps += 1;
+        summary.last_action = Some(ActionJson::from(&action));
+        let now = match (action.seen, action.aligned) {
+            (false, _) => "searching",
+            (true, false) => "approaching",
+            (true, true) => "aligned",
+        };
+        if now != phase {
+            phase = now;
+            phases.push(Phase {
+                step: summary.steps,
+                name: phase,
+                frame: frame.clone(),
+                action: action.clone(),
+            });
+        }
+        unseen = if action.seen { 0 } else { unseen + 1 };
+        aligned = if action.aligned { aligned + 1 } else { 0 };
+        let frame_ms = 1e3 / ctx.config.camera.rate_hz;
+        finish_summary(summary, &step_ms, &frame, (t0, seq0, wall0), frame_ms);
+        if aligned >= ALIGNED_FRAMES {
+            ctx.halt();
+            return Ok(frame.meta.ee_pose);
+        }
+        if unseen >= UNSEEN_FRAMES {
+            ctx.halt();
+            bail!("{} not seen in {UNSEEN_FRAMES} frames in a row", summary.object);
+        }
+        if (frame.meta.stamp_ns - t0) as f64 * 1e-9 > timeout_s {
+            ctx.halt();
+            bail!(
+                "not aligned within {timeout_s} s (last: du {:.1} px, dv {:.1} px, turn {:.0} deg)",
+                action.du,
+                action.dv,
+                action.yaw_deg
+            );
+        }
+        ctx.cell
+            .twist(&control_twist(&action, &frame.meta.ee_pose, &ctx.config))?;
+        // Fast: the plugin left half the frame period for the host's own work, the camera's
+        // jitter and whatever else runs on the machine.
+        let (seq, fast) = (frame.meta.seq, step_ms[step_ms.len() - 1] <= frame_ms / 2.0);
+        frame = match ctx.cell.next_frame_after(frame.meta.stamp_ns, stale) {
+            Ok(f) => f,
+            Err(cell_client::CellError::Timeout { .. }) => {
+                ctx.halt();
+                bail!(
+                    "no new camera frame for {} ms: the frame stream is stale",
+                    stale.as_millis()
+                );
+            }
+            Err(e) => {
+                ctx.halt();
+                return Err(e.into());
+            }
+        };
+        if fast {
+            summary.frames_skipped_by_fast_steps += frame.meta.seq.saturating_sub(seq + 1);
+        }
+    }
+}
+
+fn finish_summary(
+    s: &mut Summary,
+    step_ms: &[f64],
+    frame: &Frame,
+    (t0, seq0, wall0): (u64, u64, Instant),
+    frame_ms: f64,
+) {
+    let mut sorted = step_ms.to_vec();
+    sorted.sort_by(f64::total_cmp);
+    s.step_ms_median = sorted[sorted.len() / 2];
+    s.step_ms_max = *sorted.last().expect("one step");
+    s.first_step_ms = step_ms[0];
+    s.slow_steps = step_ms.iter().filter(|t| **t > frame_ms).count();
+    s.cell_time_s = (frame.meta.stamp_ns - t0) as f64 * 1e-9;
+    s.wall_s = wall0.elapsed().as_secs_f64();
+    s.loop_rate_hz = s.steps as f64 / s.wall_s.max(1e-9);
+    s.frames_skipped = (frame.meta.seq - seq0 + 1).saturating_sub(s.steps as u64);
+}
+
+/// Where the loop entered a phase (searching, approaching, aligned): its overlay is made once
+/// the loop has ended, since the plugin's whole-frame activation map takes about a frame
+/// period and would cost the loop a camera frame.
+struct Phase {
+    step: usize,
+    name: &'static str,
+    frame: Frame,
+    action: Action,
+}
+
+/// An activation overlay per phase: the frame, the plugin's unrotated map, the arrow to where
+/// it was heading. The maps are taken here (the plugin lives on this thread), the pictures
+/// drawn on other threads (drawing and PNG encoding are slow), all joined before the servo
+/// step ends so that none is lost. A picture that cannot be made is logged, not fatal.
+fn overlays(ctx: &Ctx, hot: &mut HotPlugin, phases: Vec<Phase>) {
+    let mut drawings = vec![];
+    for Phase {
+        step,
+        name,
+        frame,
+        action,
+    } in phases
+    {
+        let map = match hot.plugin().activation(&plugin_frame(&frame)) {
+            Ok(m) => m,
+            Err(e) => {
+                ctx.report.log(format!("  (no overlay for step {step}: {e})"));
+                continue;
+            }
+        };
+        let (w, h) = (frame.meta.width as f32, frame.meta.height as f32);
+        let peak = Peak {
+            value: action.score,
+            u: (w - 1.0) / 2.0 + action.du,
+            v: (h - 1.0) / 2.0 + action.dv,
+        };
+        let path = ctx.report.overlay_path(&format!("step{step:04}-{name}"));
+        let caption = format!("step {step} {name}, turn {:+.0} deg", action.yaw_deg);
+        let image = frame.to_image();
+        drawings.push(std::thread::spawn(move || {
+            let grid = Grid {
+                width: map.width as usize,
+                height: map.height as usize,
+                values: &map.values,
+                stride: map.stride,
+                offset: map.offset,
+            };
+            (step, overlay_grid(&path, &image, &grid, &peak, &caption))
+        }));
+    }
+    for d in drawings {
+        match d.join() {
+            Ok((_, Ok(()))) => {}
+            Ok((step, Err(e))) => ctx.report.log(format!("  (no overlay for step {step}: {e:#})")),
+            Err(_) => ctx.report.log("  (an overlay picture failed to draw)"),
+        }
+    }
+}

@@ -1,0 +1,115 @@
+//! The report folder every run writes: the program, the log, captured frames, activation
+//! overlays, step timings and the outcome. Each line of the log and each timing is on disk
+//! when it happens, so a crash or a Ctrl-C loses nothing that came before it.
+
+use serde::Serialize;
+use std::fs::{File, OpenOptions};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+use std::time::{Instant, SystemTime};
+
+pub struct Report {
+    pub dir: PathBuf,
+    log: Mutex<File>,
+    start: Instant,
+    timings: Mutex<Vec<Timing>>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct Timing {
+    /// The step, as `skill > primitive`.
+    pub step: String,
+    pub start_s: f64,
+    pub duration_s: f64,
+    pub ok: bool,
+}
+
+#[derive(Debug, Serialize)]
+pub struct Outcome<'a> {
+    pub program: &'a str,
+    pub ok: bool,
+    pub error: Option<String>,
+    pub wall_s: f64,
+}
+
+impl Report {
+    /// A new folder `<workspace>/reports/<UTC time>-<program>/` with a copy of the program.
+    pub fn create(workspace: &Path, program_name: &str, program_file: &Path) -> anyhow::Result<Self> {
+        let stamp = humantime::format_rfc3339_seconds(SystemTime::now())
+            .to_string()
+            .replace(':', "");
+        let base = workspace.join("reports").join(format!("{stamp}-{program_name}"));
+        // Two runs in the same second get their own folders.
+        let mut dir = base.clone();
+        let mut n = 1;
+        while dir.exists() {
+            n += 1;
+            dir = PathBuf::from(format!("{}-{n}", base.display()));
+        }
+        for sub in ["frames", "overlays"] {
+            std::fs::create_dir_all(dir.join(sub))?;
+        }
+        std::fs::copy(program_file, dir.join("program.yaml"))?;
+        let log = OpenOptions::new()
+            .create(true)
+            .append(true)
+            .open(dir.join("log.txt"))?;
+        Ok(Self {
+            dir,
+            log: Mutex::new(log),
+            start: Instant::now(),
+            timings: Mutex::new(vec![]),
+        })
+    }
+
+    pub fn elapsed_s(&self) -> f64 {
+        self.start.elapsed().as_secs_f64()
+    }
+
+    /// A line for the operator (stderr) and the log, stamped with the run's time.
+    pub fn log(&self, line: impl AsRef<str>) {
+        let line = format!("[{:8.3} s] {}", self.elapsed_s(), line.as_ref());
+        eprintln!("{line}");
+        let mut f = self.log.lock().unwrap_or_else(|e| e.into_inner());
+        let _ = writeln!(f, "{line}");
+        let _ = f.flush();
+    }
+
+    pub fn frame_path(&self, name: &str) -> PathBuf {
+        self.dir.join("frames").join(format!("{name}.png"))
+    }
+
+    pub fn overlay_path(&self, name: &str) -> PathBuf {
+        self.dir.join("overlays").join(format!("{name}.png"))
+    }
+
+    /// Records a finished step and rewrites `timings.json`.
+    pub fn timing(&self, t: Timing) {
+        let mut all = self.timings.lock().unwrap_or_else(|e| e.into_inner());
+        all.push(t);
+        let _ = write_json(&self.dir.join("timings.json"), &*all);
+    }
+
+    /// `outcome.json`: how the run ended.
+    pub fn finish(&self, outcome: &Outcome) {
+        if let Err(e) = write_json(&self.dir.join("outcome.json"), outcome) {
+            self.log(format!("could not write outcome.json: {e}"));
+        }
+    }
+
+    /// Any JSON file of the report (a servo phase's numbers).
+    pub fn json(&self, name: &str, value: &impl Serialize) {
+        if let Err(e) = write_json(&self.dir.join(name), value) {
+            self.log(format!("could not write {name}: {e}"));
+        }
+    }
+}
+
+/// Written whole or not at all (temp file + rename).
+fn write_json(path: &Path, value: &impl Serialize) -> anyhow::Result<()> {
+    let tmp = path.with_extension("json.tmp");
+    std::fs::write(&tmp, serde_json::to_vec_pretty(value)?)?;
+    std::fs::rename(&tmp, path)?;
+    Ok(())
+}

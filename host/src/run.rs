@@ -1,0 +1,143 @@
+//! `cellhost run`: check the program (an invalid one moves nothing), connect to the cell, run
+//! the steps with a report folder, and stop the arm however the run ends.
+
+use crate::ctx::{Ctx, RunOptions};
+use crate::exec::Runner;
+use crate::report::{Outcome, Report};
+use anyhow::Context;
+use cell_client::Cell;
+use cell_config::ZenohMode;
+use cell_protocol::Endpoints;
+use std::path::{Component, Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
+
+pub struct RunArgs {
+    pub program: PathBuf,
+    pub skills: Vec<PathBuf>,
+    /// Where the cell is (default: where cell.yaml says it listens).
+    pub connect: Vec<String>,
+    pub workspace: Option<PathBuf>,
+    pub options: RunOptions,
+}
+
+/// How a run ended, as the exit code says it.
+#[derive(Debug, PartialEq, Eq)]
+pub enum Ended {
+    Done,
+    /// The program did not check: nothing was sent to the cell.
+    Invalid,
+    /// A step failed (the arm was stopped).
+    Failed,
+    /// Ctrl-C (the arm was stopped).
+    Interrupted,
+}
+
+pub fn endpoints(cell: &cell_config::CellConfig, connect: &[String]) -> Endpoints {
+    Endpoints {
+        mode: ZenohMode::Peer,
+        listen: vec![],
+        connect: if connect.is_empty() {
+            cell.zenoh.listen.clone()
+        } else {
+            connect.to_vec()
+        },
+        multicast_scouting: cell.zenoh.multicast_scouting,
+    }
+}
+
+/// A Ctrl-C flag; the second Ctrl-C exits at once (the cell's deadman stops the arm).
+pub fn interrupt_flag() -> anyhow::Result<Arc<AtomicBool>> {
+    let stop = Arc::new(AtomicBool::new(false));
+    let flag = stop.clone();
+    ctrlc::set_handler(move || {
+        if flag.swap(true, Ordering::SeqCst) {
+            std::process::exit(130);
+        }
+    })
+    .context("installing the Ctrl-C handler")?;
+    Ok(stop)
+}
+
+/// The path absolute and without `.` or `..` (for the log and the report: where things went).
+fn tidy(p: &Path) -> PathBuf {
+    let abs = std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf());
+    let mut out = PathBuf::new();
+    for c in abs.components() {
+        match c {
+            Component::ParentDir => {
+                out.pop();
+            }
+            Component::CurDir => {}
+            c => out.push(c),
+        }
+    }
+    out
+}
+
+pub fn run(args: RunArgs) -> anyhow::Result<Ended> {
+    let checked = skill_lang::load::check_program_in(&args.program, &args.skills, args.workspace.as_deref());
+    for d in &checked.report.problems {
+        eprintln!("{d}");
+    }
+    let (Some(program), Some(config), true) =
+        (&checked.program, checked.cell.clone(), checked.report.is_ok())
+    else {
+        eprintln!(
+            "{}: {} problem(s); nothing was sent to the cell",
+            args.program.display(),
+            checked.report.problems.len()
+        );
+        return Ok(Ended::Invalid);
+    };
+    let base = args.program.parent().unwrap_or(Path::new("."));
+    let workspace = tidy(
+        &args
+            .workspace
+            .clone()
+            .unwrap_or_else(|| base.join(skill_lang::load::workspace_of(program))),
+    );
+    let report = Report::create(&workspace, program.name.as_str(), &args.program)?;
+    eprintln!("report: {}", report.dir.display());
+    let stop = interrupt_flag()?;
+    let endpoints = endpoints(&config, &args.connect);
+    let mut cell = Cell::connect(&config, &endpoints)?;
+    cell.interrupt_on(stop.clone());
+    cell.wait_alive(Duration::from_secs(10))
+        .with_context(|| format!("no cell {} at {:?}", config.id, endpoints.connect))?;
+    report.log(format!(
+        "program {} on cell {} ({}), workspace {}",
+        program.name.as_str(),
+        config.id,
+        endpoints.connect.join(", "),
+        workspace.display()
+    ));
+    let mut ctx = Ctx::new(cell, config, workspace, report, args.options, stop.clone());
+    let result = Runner::new(&mut ctx, &checked.report, &checked.skills).run(&program.steps);
+    ctx.halt();
+    let interrupted = stop.load(Ordering::SeqCst);
+    let error = result.as_ref().err().map(|e| {
+        if interrupted {
+            format!("interrupted (Ctrl-C) at {}: the arm was stopped", e.place)
+        } else {
+            format!("{e}; the arm was stopped")
+        }
+    });
+    match &error {
+        Some(e) => ctx.report.log(format!("FAILED: {e}")),
+        None => ctx.report.log("done"),
+    }
+    ctx.report.finish(&Outcome {
+        program: program.name.as_str(),
+        ok: error.is_none(),
+        error: error.clone(),
+        wall_s: ctx.report.elapsed_s(),
+    });
+    eprintln!("report: {}", ctx.report.dir.display());
+    Ok(match (error, interrupted) {
+        (None, _) => Ended::Done,
+        (Some(_), true) => Ended::Interrupted,
+        (Some(_), false) => Ended::Failed,
+    })
+}

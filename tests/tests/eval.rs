@@ -1,0 +1,115 @@
+//! `cellhost eval`: held-out scenes carry the simulator's ground truth, and the detection score
+//! and the grasp-success episodes are computed from it, so that a model that knows nothing
+//! scores nothing.
+
+use e2e::{Sim, Workspace, bin, cellhost_run, root, run};
+use std::process::Command;
+
+#[test]
+fn scenes_and_episodes_are_judged_by_the_truth_and_an_untrained_model_scores_nothing() {
+    let sim = Sim::start("lockstep");
+    let ws = Workspace::new();
+    let teach = ws.program(
+        "teach-cube",
+        "  - {call: teach, with: {object: red_cube, by: sim_operator}}\n",
+    );
+    let done = run(cellhost_run(&teach, &sim, &[]));
+    assert!(done.status.success(), "teaching failed:\n{}", done.log);
+
+    let recorded = run({
+        let mut c = Command::new(bin("cellhost"));
+        c.args(["eval", "scenes", "--object", "red_cube", "--count", "4"])
+            .arg("--workspace")
+            .arg(ws.path())
+            .args(["--connect", &sim.endpoint]);
+        c
+    });
+    assert!(recorded.status.success(), "{}", recorded.log);
+    let dir = ws.path().join("scenes/red_cube");
+    let scenes = graspnet::scene::load(&dir).unwrap();
+    assert_eq!(scenes.len(), 4);
+    let twin = sim.cell.block("red_cube").unwrap().lookalike.clone().unwrap();
+    for s in &scenes {
+        assert!(s.moved_m[0].hypot(s.moved_m[1]) <= 0.08 + 1e-9, "{s:?}");
+        assert!(s.turned_on_table_deg.abs() <= 45.0, "{s:?}");
+        assert!(s.others.contains(&twin), "no look-alike beside it: {s:?}");
+        // The truth is where the block is in the picture: red under its pixel.
+        let img = image::open(dir.join(&s.frame)).unwrap().to_rgb8();
+        let p = img.get_pixel(s.block_pixel[0] as u32, s.block_pixel[1] as u32);
+        assert!(
+            p[0] > 150 && p[1] < 80 && p[2] < 80,
+            "{}: {p:?} at the block",
+            s.frame
+        );
+    }
+
+    // Random weights: pointing within 8 px of the aim and at the right turn is not chance.
+    let model = ws.path().join("untrained.onnx");
+    let exported = Command::new(bin("graspnet"))
+        .args(["export", "--object", "red_cube", "--seed", "3", "--out"])
+        .arg(&model)
+        .output()
+        .unwrap();
+    assert!(exported.status.success(), "{exported:?}");
+    let json = ws.path().join("detect.jsonl");
+    let detect = Command::new(bin("cellhost"))
+        .args(["eval", "detect"])
+        .arg(&dir)
+        .arg("--model")
+        .arg(&model)
+        .arg("--demo")
+        .arg(ws.path().join("demos/red_cube"))
+        .arg("--plugin")
+        .arg(root().join("target/wasm32-wasip2/release/vision_grasp.wasm"))
+        .arg("--json")
+        .arg(&json)
+        .output()
+        .unwrap();
+    let out = String::from_utf8_lossy(&detect.stdout);
+    assert_eq!(detect.status.code(), Some(2), "not all right, exit 2:\n{out}");
+    assert!(out.contains("0/4 right"), "{out}");
+    let lines: Vec<serde_json::Value> = std::fs::read_to_string(&json)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(lines.len(), 4);
+    assert!(lines.iter().all(|l| l["right"] == false));
+
+    // Episodes with that model: nothing held, each failure with its reason, a summary, and an
+    // interrupted evaluation resumed (a second call with one more seed runs only that one).
+    std::fs::create_dir_all(ws.path().join("models")).unwrap();
+    std::fs::copy(&model, ws.path().join("models/red_cube.onnx")).unwrap();
+    let episodes = |n: &str| {
+        let mut c = Command::new(bin("cellhost"));
+        c.args(["eval", "episodes", "--objects", "red_cube", "--episodes", n])
+            .arg("--workspace")
+            .arg(ws.path())
+            .args(["--connect", &sim.endpoint]);
+        c.output().unwrap()
+    };
+    let first = episodes("1");
+    assert_eq!(first.status.code(), Some(2), "{first:?}");
+    let second = episodes("2");
+    assert_eq!(second.status.code(), Some(2), "{second:?}");
+    let out = ws.path().join("eval/vision-grasp");
+    let lines: Vec<serde_json::Value> = std::fs::read_to_string(out.join("episodes.jsonl"))
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    let seeds: Vec<u64> = lines.iter().map(|l| l["seed"].as_u64().unwrap()).collect();
+    assert_eq!(seeds, [0, 1], "resumed, not run again: {lines:?}");
+    for l in &lines {
+        assert_eq!(l["success"], false, "{l}");
+        assert!(l["reason"].as_str().is_some_and(|r| !r.is_empty()), "{l}");
+    }
+    let summary = std::fs::read_to_string(out.join("summary.md")).unwrap();
+    assert!(
+        summary.contains("| red_cube | vision-grasp | 2 | 0 | 0%"),
+        "{summary}"
+    );
+    // And the cube lies on the table, not in the fingers.
+    let truth = sim.truth(&sim.client(), "red_cube");
+    assert!(!truth.grasped, "{truth:?}");
+}

@@ -1,0 +1,246 @@
+//! What the host does when things go wrong: the cell dies in the middle of a pick; a program
+//! is invalid. Real processes, judged by what the cell saw and by the host's exit and log.
+
+use cell_protocol::{ArmMode, ClockRequest};
+use e2e::{Sim, Workspace, cellhost_run, root, run, watch};
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+/// Teaches the green triangle and writes a program that shuffles the table and picks it with
+/// the classical plugin, which needs no training: these tests are about the cell, not the model.
+fn taught_pick(sim: &Sim, ws: &Workspace) -> PathBuf {
+    let teach = ws.program(
+        "teach",
+        "  - {call: teach, with: {object: green_triangle, by: sim_operator}}\n",
+    );
+    let done = run(cellhost_run(&teach, sim, &[]));
+    assert!(done.status.success(), "teaching failed:\n{}", done.log);
+    ws.program(
+        "pick",
+        "  - {call: sim_shuffle, with: {object: green_triangle, seed: 3}}\n  - {call: pick, with: {object: green_triangle, plugin: template-match, timeout_s: 120}}\n",
+    )
+}
+
+#[test]
+fn the_host_stops_with_a_clear_error_when_the_cell_dies_mid_pick() {
+    let mut sim = Sim::start("lockstep");
+    let ws = Workspace::new();
+    let pick = taught_pick(&sim, &ws);
+    let cmd = cellhost_run(&pick, &sim, &[]);
+    let mut killed = None;
+    let done = watch(cmd, |line| {
+        if killed.is_none() && line.contains("ready in") {
+            // Let the loop run a little, then the cell dies as in a crash.
+            std::thread::sleep(Duration::from_millis(500));
+            sim.kill();
+            killed = Some(Instant::now());
+        }
+    });
+    let gone = killed.expect("the servo phase started").elapsed();
+    eprintln!("the host ended {gone:?} after the cell died");
+    assert_eq!(done.status.code(), Some(3), "{}", done.log);
+    assert!(
+        done.log.contains("the cell vanished") && done.log.contains("the arm was stopped"),
+        "no clear error:\n{}",
+        done.log
+    );
+    // The host noticed within a slice of its waits; the rest is writing the report and exit.
+    assert!(gone < Duration::from_secs(2), "the host took {gone:?} to stop");
+    let outcome = std::fs::read_to_string(ws.last_report().join("outcome.json")).unwrap();
+    assert!(
+        outcome.contains("\"ok\": false") && outcome.contains("vanished"),
+        "{outcome}"
+    );
+}
+
+#[test]
+fn a_camera_that_stops_mid_servo_stops_the_arm_with_a_stale_error() {
+    let sim = Sim::start("realtime");
+    let c = sim.client();
+    let ws = Workspace::new();
+    let pick = taught_pick(&sim, &ws);
+    let mut stopped = None;
+    let done = watch(cellhost_run(&pick, &sim, &[]), |line| {
+        if stopped.is_none() && line.contains("ready in") {
+            // The loop runs a little, then the camera stops publishing; the cell lives on.
+            std::thread::sleep(Duration::from_millis(800));
+            c.sim_clock(ClockRequest::camera(false), e2e::T).unwrap();
+            stopped = Some(Instant::now());
+        }
+    });
+    let gone = stopped.expect("the servo phase started").elapsed();
+    eprintln!("the host ended {gone:?} after the camera stopped");
+    assert_eq!(done.status.code(), Some(3), "{}", done.log);
+    assert!(
+        done.log.contains("the frame stream is stale") && done.log.contains("the arm was stopped"),
+        "no clear error:\n{}",
+        done.log
+    );
+    assert!(gone < Duration::from_secs(2), "the host took {gone:?} to stop");
+    std::thread::sleep(Duration::from_millis(300));
+    let s = c.state(e2e::T).unwrap();
+    assert_eq!(s.mode, ArmMode::Idle, "the arm is not stopped: {s:?}");
+    assert!(s.dq.iter().all(|v| v.abs() < 0.01), "the arm still moves: {s:?}");
+}
+
+/// A workspace where every block but the pink star is taught and trained (empty files: an
+/// invalid program must fail before anything reads them).
+fn corpus_workspace(ws: &Workspace) {
+    for b in e2e::cell().blocks.iter().filter(|b| b.name != "pink_star") {
+        let demo = ws.path().join("demos").join(&b.name);
+        std::fs::create_dir_all(&demo).unwrap();
+        std::fs::write(demo.join("demo.yaml"), "").unwrap();
+        std::fs::create_dir_all(ws.path().join("models")).unwrap();
+        std::fs::write(ws.path().join(format!("models/{}.onnx", b.name)), "").unwrap();
+    }
+}
+
+#[test]
+fn an_invalid_program_is_refused_with_its_errors_and_nothing_moves() {
+    let sim = Sim::start("realtime");
+    let c = sim.client();
+    let ws = Workspace::new();
+    corpus_workspace(&ws);
+    let before = c.fresh_state(e2e::T).unwrap();
+    let moved = |p: &cell_protocol::Pose| {
+        let (a, b) = (p.xyz(), before.ee_pose.xyz());
+        (0..3).map(|i| (a[i] - b[i]).abs()).fold(0.0, f64::max)
+    };
+    let dir = root().join("host/skill-lang/tests/invalid");
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "yaml"))
+        .collect();
+    files.sort();
+    assert!(files.len() >= 10);
+    let skills = root().join("skills").display().to_string();
+    let workspace = ws.path().display().to_string();
+    for f in &files {
+        let text = std::fs::read_to_string(f).unwrap();
+        let cmd = cellhost_run(f, &sim, &["--skills", &skills, "--workspace", &workspace]);
+        let done = run(cmd);
+        assert_eq!(done.status.code(), Some(1), "{}:\n{}", f.display(), done.log);
+        for e in text.lines().filter_map(|l| l.strip_prefix("# expect: ")) {
+            // The position may be in a skill the program uses: match position and message
+            // (an expectation without a position matches the message anywhere).
+            let at = match e.starts_with(|c: char| c.is_ascii_digit()) {
+                true => format!(":{e}"),
+                false => e.to_string(),
+            };
+            assert!(
+                done.log.contains(&at),
+                "{}: no `{at}` in\n{}",
+                f.display(),
+                done.log
+            );
+        }
+        assert!(done.log.contains("nothing was sent to the cell"), "{}", done.log);
+        // The cell runs on its own clock; had anything been commanded, it would show.
+        let s = c.fresh_state(e2e::T).unwrap();
+        assert_eq!(
+            s.mode,
+            ArmMode::Idle,
+            "{}: the arm was commanded: {s:?}",
+            f.display()
+        );
+        assert!(moved(&s.ee_pose) < 1e-4, "{}: the arm moved: {s:?}", f.display());
+        assert!(s.stamp_ns > before.stamp_ns, "the cell's clock stood still");
+    }
+    assert!(
+        !ws.path().join("reports").exists(),
+        "an invalid program started a run"
+    );
+}
+
+#[test]
+fn ctrl_c_stops_the_arm_and_ends_the_run_with_a_report() {
+    let sim = Sim::start("realtime");
+    let c = sim.client();
+    let ws = Workspace::new();
+    let program = ws.program(
+        "long",
+        "  - {call: move_to, with: {pose: home}}\n  - {call: move_by, with: {dx: 0.1, speed: 0.01}}\n",
+    );
+    let mut cmd = cellhost_run(&program, &sim, &[]);
+    cmd.stderr(std::process::Stdio::piped());
+    let mut child = cmd.spawn().unwrap();
+    let err = child.stderr.take().unwrap();
+    let mut log = String::new();
+    let mut sent = None;
+    use std::io::BufRead;
+    for line in std::io::BufReader::new(err).lines().map_while(Result::ok) {
+        eprintln!("{line}");
+        if sent.is_none() && line.contains("move_by") {
+            // A slow move is under way: the operator presses Ctrl-C.
+            std::thread::sleep(Duration::from_millis(500));
+            let ok = std::process::Command::new("kill")
+                .args(["-INT", &child.id().to_string()])
+                .status()
+                .unwrap();
+            assert!(ok.success());
+            sent = Some(Instant::now());
+        }
+        log.push_str(&line);
+        log.push('\n');
+    }
+    let status = child.wait().unwrap();
+    let took = sent.expect("the move started").elapsed();
+    assert_eq!(status.code(), Some(130), "{log}");
+    assert!(log.contains("interrupted (Ctrl-C)"), "{log}");
+    assert!(took < Duration::from_secs(2), "Ctrl-C took {took:?}");
+    // The move was cut short and the arm holds still where it stopped.
+    std::thread::sleep(Duration::from_millis(300));
+    let a = c.fresh_state(e2e::T).unwrap();
+    std::thread::sleep(Duration::from_millis(300));
+    let b = c.fresh_state(e2e::T).unwrap();
+    let home = sim.cell.poses["home"].xyz;
+    let gone = a.ee_pose.xyz()[0] - home[0];
+    assert!(gone < 0.05, "the move went on to {gone:.3} m of its 0.1 m");
+    let drift = (b.ee_pose.xyz()[0] - a.ee_pose.xyz()[0]).abs();
+    assert!(
+        drift < 1e-3,
+        "the arm still moves after Ctrl-C ({drift} m in 0.3 s)"
+    );
+    let outcome = std::fs::read_to_string(ws.last_report().join("outcome.json")).unwrap();
+    assert!(outcome.contains("interrupted"), "{outcome}");
+}
+
+#[test]
+fn a_plugin_that_fails_mid_servo_stops_the_arm_and_fails_the_step() {
+    let sim = Sim::start("lockstep");
+    let ws = Workspace::new();
+    let teach = ws.program(
+        "teach",
+        "  - {call: teach, with: {object: teal_pentagon, by: sim_operator}}\n",
+    );
+    let done = run(cellhost_run(&teach, &sim, &[]));
+    assert!(done.status.success(), "teaching failed:\n{}", done.log);
+    // A plugin that misbehaves on request, in the place of the template matcher.
+    let plugins = ws.path().join("plugins");
+    std::fs::create_dir_all(&plugins).unwrap();
+    let misbehave = root().join("target/wasm32-wasip2/release/misbehave.wasm");
+    std::fs::copy(&misbehave, plugins.join("template_match.wasm")).expect("misbehave.wasm is built");
+    let plugins = plugins.display().to_string();
+    for (mode, reason) in [
+        ("trap", "trapped"),
+        ("nan", "invalid answer"),
+        ("bomb", "memory limit"),
+    ] {
+        let program = ws.program(
+            &format!("servo-{mode}"),
+            &format!("  - {{call: servo, with: {{object: teal_pentagon, plugin: template-match, config: {mode}}}}}\n"),
+        );
+        let done = run(cellhost_run(&program, &sim, &["--plugins", &plugins]));
+        assert_eq!(done.status.code(), Some(3), "{mode}:\n{}", done.log);
+        assert!(
+            done.log.contains("the plugin failed, arm stopped")
+                && done.log.contains("template_match")
+                && done.log.to_lowercase().contains(reason),
+            "{mode}: the log does not name the plugin and `{reason}`:\n{}",
+            done.log
+        );
+        let s = sim.client().state(e2e::T).unwrap();
+        assert_eq!(s.mode, ArmMode::Idle, "{mode}: the arm is not stopped: {s:?}");
+    }
+}
