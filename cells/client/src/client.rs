@@ -10,7 +10,7 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 use zenoh::Wait;
-use zenoh::handlers::{FifoChannelHandler, RingChannel, RingChannelHandler};
+use zenoh::handlers::{FifoChannel, FifoChannelHandler, RingChannel, RingChannelHandler};
 use zenoh::pubsub::{Publisher, Subscriber};
 use zenoh::qos::CongestionControl;
 use zenoh::sample::{Sample, SampleKind};
@@ -253,11 +253,14 @@ impl Cell {
         self.state(timeout)
     }
 
-    /// Starts recording every state message (100 Hz) until the recorder is dropped.
+    /// Starts recording every state message (100 Hz) until the recorder is dropped; drain it
+    /// at least once a minute. A full channel blocks this client's whole session (zenoh's
+    /// default holds 256 samples, 2.5 s of states), so the channel holds a minute of them.
     pub fn record_states(&self) -> Result<StateRecorder, CellError> {
         let sub = self
             .session
             .declare_subscriber(self.keys.state())
+            .with(FifoChannel::new(6000))
             .wait()
             .map_err(zerr)?;
         Ok(StateRecorder { sub })

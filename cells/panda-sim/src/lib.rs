@@ -16,5 +16,6 @@ pub mod ik;
 pub mod kinematics;
 pub mod layout;
 pub mod node;
+mod pacer;
 pub mod scene;
 pub mod sim;

@@ -6,6 +6,7 @@
 //! boundaries (lockstep, so that identical commands give identical frames).
 
 use crate::arm::ArmEvent;
+use crate::pacer::Pacer;
 use crate::sim::{Sim, SimEvent};
 use anyhow::Context;
 use cell_config::CellConfig;
@@ -49,9 +50,6 @@ enum Inbox {
     Query(Kind, Query),
 }
 
-/// Falls behind the wall clock by more than this and the realtime clock gives up catching up.
-const MAX_LAG_S: f64 = 0.1;
-
 struct Node {
     sim: Sim,
     session: zenoh::Session,
@@ -64,10 +62,8 @@ struct Node {
     pending_gripper: Option<Query>,
     steps_per_frame: u64,
     steps_per_state: u64,
-    wall_ref: Instant,
-    sim_ref: f64,
-    /// Realtime only: how often the loop fell more than MAX_LAG_S behind the wall clock.
-    overruns: u64,
+    /// Realtime only.
+    pacer: Pacer,
 }
 
 pub fn run(cell: CellConfig, opts: NodeOptions, shutdown: Arc<AtomicBool>) -> anyhow::Result<()> {
@@ -137,11 +133,9 @@ pub fn run(cell: CellConfig, opts: NodeOptions, shutdown: Arc<AtomicBool>) -> an
         pending_gripper: None,
         steps_per_frame,
         steps_per_state: (0.01 / dt).round().max(1.0) as u64,
-        wall_ref: Instant::now(),
-        sim_ref: 0.0,
-        overruns: 0,
+        pacer: Pacer::new(0.0),
     };
-    node.sim_ref = node.sim.time();
+    node.pacer.restart(node.sim.time());
     // Tests and scripts wait for this line before they connect.
     println!(
         "panda-sim: ready, cell {} on {:?}, clock {:?}",
@@ -205,29 +199,13 @@ impl Node {
                     state.put(s).wait().map_err(|e| anyhow::anyhow!("{e}"))?;
                 }
                 if self.clock == ClockMode::Realtime {
-                    self.pace();
+                    self.pacer.pace(self.sim.time());
                     self.drain();
                 }
             }
         }
-        tracing::info!(overruns = self.overruns, "panda-sim: shutting down");
+        tracing::info!(overruns = self.pacer.overruns, "panda-sim: shutting down");
         Ok(())
-    }
-
-    /// Realtime: sleep until the wall clock catches up with simulated time.
-    fn pace(&mut self) {
-        let ahead = (self.sim.time() - self.sim_ref) - self.wall_ref.elapsed().as_secs_f64();
-        if ahead > 0.0 {
-            std::thread::sleep(Duration::from_secs_f64(ahead));
-        } else if ahead < -MAX_LAG_S {
-            self.sim_ref += -ahead - MAX_LAG_S;
-            self.overruns += 1;
-        }
-    }
-
-    fn restart_pacing(&mut self) {
-        self.wall_ref = Instant::now();
-        self.sim_ref = self.sim.time();
     }
 
     /// Lockstep: answer what comes until the controller's next command or the timeout.
@@ -405,7 +383,7 @@ impl Node {
                 if let Some(on) = req.camera {
                     self.camera = on;
                 }
-                self.restart_pacing();
+                self.pacer.restart(self.sim.time());
                 reply(
                     q,
                     &ClockState {

@@ -163,3 +163,33 @@ fn a_half_turn_that_fits_the_wrist_one_way_round_is_made_that_way() {
         assert!(moved < 0.002, "yaw {yaw}: ended {moved} m from the target");
     }
 }
+
+#[test]
+fn a_realtime_cell_that_lagged_keeps_to_the_wall_clock_again() {
+    let sim = Sim::start("realtime");
+    let c = sim.client();
+    // A large render answered inside the loop holds the physics back well past the lag the
+    // clock catches up on.
+    let t0 = std::time::Instant::now();
+    c.sim_render("overview", Some(1280), Some(960), T).unwrap();
+    println!("render held the loop {:?}", t0.elapsed());
+    let a = c.fresh_state(T).unwrap();
+    let wall = std::time::Instant::now();
+    std::thread::sleep(std::time::Duration::from_secs(3));
+    let b = c.fresh_state(T).unwrap();
+    let (sim_s, wall_s) = (
+        (b.stamp_ns - a.stamp_ns) as f64 * 1e-9,
+        wall.elapsed().as_secs_f64(),
+    );
+    println!("{sim_s:.3} s of cell time in {wall_s:.3} s");
+    // At most the 0.1 s it may catch up, and a state period of slack; a busy machine may
+    // make it slower, never faster.
+    assert!(
+        sim_s < wall_s + 0.12,
+        "the cell ran ahead: {sim_s} s in {wall_s} s"
+    );
+    assert!(
+        sim_s > wall_s * 0.5,
+        "the cell barely ran: {sim_s} s in {wall_s} s"
+    );
+}
