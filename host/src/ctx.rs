@@ -40,6 +40,8 @@ pub struct Ctx {
     /// Set by Ctrl-C.
     pub stop: Arc<AtomicBool>,
     runtime: Option<Arc<plugin_runtime::Runtime>>,
+    /// Plugins being compiled ahead of the servo steps that use them.
+    warming: Option<std::thread::JoinHandle<()>>,
 }
 
 impl Ctx {
@@ -59,6 +61,7 @@ impl Ctx {
             options,
             stop,
             runtime: None,
+            warming: None,
         }
     }
 
@@ -77,6 +80,41 @@ impl Ctx {
             self.runtime = Some(Arc::new(plugin_runtime::Runtime::new(Some(cache))?));
         }
         Ok(self.runtime.clone().expect("made above"))
+    }
+
+    /// Where the component of `plugin` (`vision-grasp`) is.
+    pub fn plugin_path(&self, plugin: &str) -> PathBuf {
+        self.options
+            .plugins_dir
+            .join(format!("{}.wasm", plugin.replace('-', "_")))
+    }
+
+    /// Compiles `plugins` into the runtime's disk cache on a thread of its own while the
+    /// program's first steps run (a new workspace's first pick would otherwise wait for the
+    /// compiler: 17 s for vision-grasp on two cores). Errors are left to the servo's own load.
+    pub fn warm_plugins(&mut self, plugins: impl IntoIterator<Item = String>) -> anyhow::Result<()> {
+        let paths: Vec<PathBuf> = plugins
+            .into_iter()
+            .map(|p| self.plugin_path(&p))
+            .filter(|p| p.exists())
+            .collect();
+        if paths.is_empty() {
+            return Ok(());
+        }
+        let runtime = self.runtime()?;
+        self.warming = Some(std::thread::spawn(move || {
+            for p in paths {
+                let _ = runtime.load(&p);
+            }
+        }));
+        Ok(())
+    }
+
+    /// Waits for [`Ctx::warm_plugins`]: its compile is further along than a new one would be.
+    pub fn warmed(&mut self) {
+        if let Some(h) = self.warming.take() {
+            let _ = h.join();
+        }
     }
 
     /// Stops the arm: a zero twist (it also preempts a move in progress).

@@ -8,6 +8,7 @@ use anyhow::Context;
 use cell_client::Cell;
 use cell_config::ZenohMode;
 use cell_protocol::Endpoints;
+use std::collections::BTreeSet;
 use std::path::{Component, Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -76,6 +77,23 @@ fn tidy(p: &Path) -> PathBuf {
     out
 }
 
+/// The plugins the program's servo steps use, as far as they are known before it runs.
+fn servo_plugins(
+    program: &skill_lang::program::ProgramDef,
+    skills: &[skill_lang::skill::SkillDef],
+) -> BTreeSet<String> {
+    skill_lang::artifacts::primitive_calls(&program.steps, skills)
+        .into_iter()
+        .filter(|c| c.primitive == "servo")
+        .map(|c| {
+            c.args
+                .get("plugin")
+                .cloned()
+                .unwrap_or_else(|| "vision-grasp".into())
+        })
+        .collect()
+}
+
 pub fn run(args: RunArgs) -> anyhow::Result<Ended> {
     let checked = skill_lang::load::check_program_in(&args.program, &args.skills, args.workspace.as_deref());
     for d in &checked.report.problems {
@@ -114,6 +132,7 @@ pub fn run(args: RunArgs) -> anyhow::Result<Ended> {
         workspace.display()
     ));
     let mut ctx = Ctx::new(cell, config, workspace, report, args.options, stop.clone());
+    ctx.warm_plugins(servo_plugins(program, &checked.skills))?;
     let result = Runner::new(&mut ctx, &checked.report, &checked.skills).run(&program.steps);
     ctx.halt();
     let interrupted = stop.load(Ordering::SeqCst);

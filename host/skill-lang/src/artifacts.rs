@@ -55,80 +55,89 @@ fn effects(primitive: &str, args: &BTreeMap<String, String>) -> (Vec<Artifact>, 
     }
 }
 
-struct Walk<'a> {
-    skills: BTreeMap<&'a str, &'a SkillDef>,
-    workspace: &'a Path,
-    objects: &'a [String],
-    made: BTreeSet<(Artifact, String)>,
+/// One primitive call of a program, with the arguments known before it runs.
+pub struct Call {
+    pub primitive: String,
+    /// Literals and skill parameters (given or default); results of earlier steps are absent.
+    pub args: BTreeMap<String, String>,
+    /// The program's step it comes from.
+    pub at: Span,
+}
+
+/// Every primitive call of `steps` (a program's), in order, followed through the skills they
+/// use.
+pub fn primitive_calls(steps: &[Step], skills: &[SkillDef]) -> Vec<Call> {
+    let skills: BTreeMap<&str, &SkillDef> = skills.iter().map(|s| (s.name.as_str(), s)).collect();
+    let mut out = Vec::new();
+    for step in steps {
+        let args = literal_args(step, &BTreeMap::new());
+        expand(step.call.as_str(), args, step.call.span(), &skills, 0, &mut out);
+    }
+    out
+}
+
+fn expand(
+    name: &str,
+    args: BTreeMap<String, String>,
+    at: &Span,
+    skills: &BTreeMap<&str, &SkillDef>,
+    depth: usize,
+    out: &mut Vec<Call>,
+) {
+    if depth > 16 {
+        return; // a loop of skills, reported by the checker
+    }
+    let Some(skill) = skills.get(name).copied() else {
+        out.push(Call {
+            primitive: name.to_string(),
+            args,
+            at: *at,
+        });
+        return;
+    };
+    // The skill's parameters: what the caller gave, else their defaults.
+    let mut scope = args;
+    for p in &skill.params {
+        if let Some(d) = p.default.as_ref().and_then(|d| d.as_scalar()) {
+            scope
+                .entry(p.name.as_str().to_string())
+                .or_insert_with(|| d.as_str().to_string());
+        }
+    }
+    for step in &skill.steps {
+        let inner = literal_args(step, &scope);
+        expand(step.call.as_str(), inner, at, skills, depth + 1, out);
+    }
 }
 
 /// Reports every step of `steps` (a program's) that needs a file neither in `workspace` nor
 /// made by an earlier step. Objects outside `objects` (the cell's) are left to the checker's
 /// own report.
 pub fn check(steps: &[Step], skills: &[SkillDef], objects: &[String], workspace: &Path, report: &mut Report) {
-    let mut w = Walk {
-        skills: skills.iter().map(|s| (s.name.as_str(), s)).collect(),
-        workspace,
-        objects,
-        made: BTreeSet::new(),
-    };
-    for step in steps {
-        let args = literal_args(step, &BTreeMap::new());
-        w.call(step.call.as_str(), &args, step.call.span(), 0, report);
-    }
-}
-
-impl Walk<'_> {
-    fn call(
-        &mut self,
-        name: &str,
-        args: &BTreeMap<String, String>,
-        at: &Span,
-        depth: usize,
-        report: &mut Report,
-    ) {
-        if depth > 16 {
-            return; // a loop of skills, reported by the checker
-        }
-        let Some(skill) = self.skills.get(name).copied() else {
-            let Some(object) = args.get("object").filter(|o| self.objects.contains(o)) else {
-                return;
-            };
-            let (needs, makes) = effects(name, args);
-            for a in needs {
-                let known =
-                    self.made.contains(&(a, object.clone())) || a.path(self.workspace, object).exists();
-                if !known {
-                    report.at(
-                        at,
-                        format!(
-                            "needs the {} of `{object}` ({}), which is not there and no earlier step makes",
-                            a.what(),
-                            a.path(self.workspace, object).display()
-                        ),
-                        Some(a.remedy().into()),
-                    );
-                    // Once is enough: later steps may count on it.
-                    self.made.insert((a, object.clone()));
-                }
-            }
-            for a in makes {
-                self.made.insert((a, object.clone()));
-            }
-            return;
+    let mut made = BTreeSet::new();
+    for call in primitive_calls(steps, skills) {
+        let Some(object) = call.args.get("object").filter(|o| objects.contains(o)) else {
+            continue;
         };
-        // The skill's parameters: what the caller gave, else their defaults.
-        let mut scope = args.clone();
-        for p in &skill.params {
-            if let Some(d) = p.default.as_ref().and_then(|d| d.as_scalar()) {
-                scope
-                    .entry(p.name.as_str().to_string())
-                    .or_insert_with(|| d.as_str().to_string());
+        let (needs, makes) = effects(&call.primitive, &call.args);
+        for a in needs {
+            let known = made.contains(&(a, object.clone())) || a.path(workspace, object).exists();
+            if !known {
+                report.at(
+                    &call.at,
+                    format!(
+                        "needs the {} of `{object}` ({}), which is not there and no earlier step makes",
+                        a.what(),
+                        a.path(workspace, object).display()
+                    ),
+                    Some(a.remedy().into()),
+                );
+                // Once is enough: later steps may count on it.
+                made.insert((a, object.clone()));
             }
         }
-        for step in &skill.steps {
-            let inner = literal_args(step, &scope);
-            self.call(step.call.as_str(), &inner, at, depth + 1, report);
+        for a in makes {
+            made.insert((a, object.clone()));
         }
     }
 }

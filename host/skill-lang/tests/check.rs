@@ -149,3 +149,43 @@ fn every_invalid_program_gives_the_problems_it_expects() {
         );
     }
 }
+
+#[test]
+fn a_programs_primitive_calls_are_followed_through_its_skills_with_their_defaults() {
+    let programs = root().join("cells/panda-blocks/programs");
+    let checked = check_program(&programs.join("sort.yaml"), &shipped_skills());
+    let program = checked.program.expect("sort.yaml parses");
+    let calls = skill_lang::artifacts::primitive_calls(&program.steps, &checked.skills);
+    let servos: Vec<(String, String)> = calls
+        .iter()
+        .filter(|c| c.primitive == "servo")
+        .map(|c| (c.args["object"].clone(), c.args["plugin"].clone()))
+        .collect();
+    let want = [
+        ("red_cube", "vision-grasp"),
+        ("red_cuboid", "vision-grasp"),
+        ("blue_hexagon", "vision-grasp"),
+    ];
+    assert_eq!(
+        servos,
+        want.map(|(o, p)| (o.to_string(), p.to_string())),
+        "pick's default plugin reaches its servo step"
+    );
+    // A plugin the program names overrides the default; skills expand in program order.
+    let dir = workspace("calls", &["red_cube"]);
+    let file = dir.join("baseline.yaml");
+    std::fs::write(
+        &file,
+        format!(
+            "program: baseline\ncell: {}\nworkspace: .\nsteps:\n  - {{call: pick, with: {{object: red_cube, plugin: template-match}}}}\n  - {{call: move_to, with: {{pose: home}}}}\n",
+            root().join("cells/panda-blocks/cell.yaml").display()
+        ),
+    )
+    .unwrap();
+    let checked = check_program(&file, &shipped_skills());
+    assert!(checked.report.is_ok(), "{:?}", checked.report.problems);
+    let calls = skill_lang::artifacts::primitive_calls(&checked.program.unwrap().steps, &checked.skills);
+    let servo = calls.iter().find(|c| c.primitive == "servo").unwrap();
+    assert_eq!(servo.args["plugin"], "template-match");
+    assert_eq!(calls.last().unwrap().primitive, "move_to");
+}

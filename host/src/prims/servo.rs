@@ -115,10 +115,7 @@ fn plugin_frame(f: &Frame) -> plugin_runtime::Frame {
 
 /// The component and the model it is configured with.
 fn source(ctx: &Ctx, plugin: &str, object: &str, config: &str) -> anyhow::Result<Source> {
-    let wasm = ctx
-        .options
-        .plugins_dir
-        .join(format!("{}.wasm", plugin.replace('-', "_")));
+    let wasm = ctx.plugin_path(plugin);
     anyhow::ensure!(
         wasm.exists(),
         "the {plugin} plugin is not built: {} is missing (run `cargo xtask setup`)",
@@ -150,6 +147,7 @@ pub fn servo(ctx: &mut Ctx, args: &Args) -> anyhow::Result<Option<Value>> {
         call_budget: Duration::from_millis(p.step_budget_ms),
         configure_budget: Duration::from_millis(p.configure_budget_ms),
     };
+    ctx.warmed();
     let runtime = ctx.runtime()?;
     let src = source(ctx, &plugin, &object, args.str("config"))?;
     let started = Instant::now();

@@ -37,6 +37,9 @@ pub fn run(root: &Path) -> anyhow::Result<()> {
         // when the cube is taught anew) and trains the cube once.
         sh(&mut cellhost("train-one.yaml"))?;
     }
+    // As on a new workspace: the plugin is compiled during this run (cellhost starts that when
+    // the program starts, beside the teaching and training), not found compiled.
+    let _ = std::fs::remove_dir_all(ws.join("cache/plugins"));
     sh(&mut cellhost("first-pick.yaml"))?;
     let report = last_report(&ws.join("reports"))?;
     let steps = timings(&report)?;
