@@ -103,10 +103,13 @@ fn scenes_and_episodes_are_judged_by_the_truth_and_an_untrained_model_scores_not
     for l in &lines {
         assert_eq!(l["success"], false, "{l}");
         assert!(l["reason"].as_str().is_some_and(|r| !r.is_empty()), "{l}");
+        // What was evaluated: the cell's clock; no recipe for a model without a card.
+        assert_eq!(l["clock"], "lockstep", "{l}");
+        assert!(l["recipe"].is_null(), "{l}");
     }
     let summary = std::fs::read_to_string(out.join("summary.md")).unwrap();
     assert!(
-        summary.contains("| red_cube | vision-grasp | 2 | 0 | 0%"),
+        summary.contains("| red_cube | vision-grasp, lockstep | 2 | 0 | 0%"),
         "{summary}"
     );
     // And the cube lies on the table, not in the fingers.

@@ -59,6 +59,13 @@ pub struct Episode {
     pub layout_seed: u64,
     /// The plugin, and its settings when they were not the defaults.
     pub plugin: String,
+    /// The model's recipe (from its card) for a trained model; absent for template-match,
+    /// whose model is the demonstration's frame.
+    #[serde(default)]
+    pub recipe: Option<String>,
+    /// The cell's clock: `lockstep` or `realtime`.
+    #[serde(default)]
+    pub clock: Option<String>,
     /// The target's offset from where it was taught (m) and its extra turn (degrees).
     pub moved_m: f64,
     pub turned_deg: f64,
@@ -102,15 +109,19 @@ pub fn run(plan: &Plan, stop: &std::sync::atomic::AtomicBool) -> anyhow::Result<
     }
     let jsonl = plan.out.join("episodes.jsonl");
     let mut episodes = load(&jsonl)?;
+    let clock = clock_name(&c)?;
     let done: BTreeSet<(String, u64, String)> = episodes
         .iter()
-        .map(|e| (e.object.clone(), e.seed, e.plugin.clone()))
+        .map(|e| (e.object.clone(), e.seed, e.variant()))
         .collect();
     let todo: Vec<(String, u64)> = plan
         .objects
         .iter()
         .flat_map(|o| plan.seeds.clone().map(move |s| (o.clone(), s)))
-        .filter(|(o, s)| !done.contains(&(o.clone(), *s, plan.variant())))
+        .filter(|(o, s)| {
+            let variant = variant(&plan.variant(), recipe(plan, o).as_deref(), Some(&clock));
+            !done.contains(&(o.clone(), *s, variant))
+        })
         .collect();
     // Taken now: a rebuild of cellhost during a long evaluation replaces the file, and the
     // running process's own path then names a deleted one.
@@ -124,7 +135,9 @@ pub fn run(plan: &Plan, stop: &std::sync::atomic::AtomicBool) -> anyhow::Result<
         if stop.load(std::sync::atomic::Ordering::SeqCst) {
             break;
         }
-        let e = episode(plan, &exe, &config, &c, &object, seed)?;
+        let mut e = episode(plan, &exe, &config, &c, &object, seed)?;
+        e.recipe = recipe(plan, &object);
+        e.clock = Some(clock.clone());
         if stop.load(std::sync::atomic::Ordering::SeqCst) {
             // Cut short by Ctrl-C: not a result; it runs again on resume.
             break;
@@ -278,6 +291,8 @@ fn episode(
         seed,
         layout_seed,
         plugin: plan.variant(),
+        recipe: None,
+        clock: None,
         moved_m: layout.moved_m[0].hypot(layout.moved_m[1]),
         turned_deg: layout.turned_deg,
         others: layout
@@ -296,6 +311,39 @@ fn episode(
         grasp_yaw_error_deg,
         report: report.display().to_string(),
     })
+}
+
+impl Episode {
+    /// What was evaluated: plugin and settings, recipe, clock (the summary's rows, the key
+    /// an interrupted evaluation resumes by).
+    pub fn variant(&self) -> String {
+        variant(&self.plugin, self.recipe.as_deref(), self.clock.as_deref())
+    }
+}
+
+fn variant(plugin: &str, recipe: Option<&str>, clock: Option<&str>) -> String {
+    let mut v = plugin.to_string();
+    for part in [recipe, clock].into_iter().flatten() {
+        v += &format!(", {part}");
+    }
+    v
+}
+
+/// The recipe on the card of the model a vision-grasp pick loads.
+fn recipe(plan: &Plan, object: &str) -> Option<String> {
+    if plan.plugin == "template-match" {
+        return None;
+    }
+    let card = plan.workspace.join("models").join(format!("{object}.yaml"));
+    graspnet::card::read(&card).ok().map(|c| c.recipe)
+}
+
+fn clock_name(c: &Cell) -> anyhow::Result<String> {
+    Ok(match c.fresh_state(T)?.clock {
+        cell_protocol::ClockMode::Lockstep => "lockstep",
+        cell_protocol::ClockMode::Realtime => "realtime",
+    }
+    .into())
 }
 
 fn read_json(path: &Path) -> anyhow::Result<serde_json::Value> {
@@ -319,17 +367,14 @@ fn last_report(workspace: &Path, program: &str) -> anyhow::Result<PathBuf> {
 /// The markdown summary: per block, successes with a 95% interval, and why the others failed.
 pub fn summary(episodes: &[Episode]) -> String {
     let mut out = String::from(
-        "| block | plugin | episodes | held | success (95% CI) | median servo s | median loop Hz | failures |\n|---|---|---|---|---|---|---|---|\n",
+        "| block | variant | episodes | held | success (95% CI) | median servo s | median loop Hz | failures |\n|---|---|---|---|---|---|---|---|\n",
     );
-    let keys: BTreeSet<(String, String)> = episodes
-        .iter()
-        .map(|e| (e.object.clone(), e.plugin.clone()))
-        .collect();
+    let keys: BTreeSet<(String, String)> = episodes.iter().map(|e| (e.object.clone(), e.variant())).collect();
     let mut all = (0, 0);
     for (object, plugin) in &keys {
         let of: Vec<&Episode> = episodes
             .iter()
-            .filter(|e| &e.object == object && &e.plugin == plugin)
+            .filter(|e| &e.object == object && &e.variant() == plugin)
             .collect();
         let held = of.iter().filter(|e| e.success).count();
         all = (all.0 + held, all.1 + of.len());
