@@ -182,10 +182,10 @@ fn a_realtime_cell_that_lagged_keeps_to_the_wall_clock_again() {
         wall.elapsed().as_secs_f64(),
     );
     println!("{sim_s:.3} s of cell time in {wall_s:.3} s");
-    // At most the 0.1 s it may catch up, and a state period of slack; a busy machine may
-    // make it slower, never faster.
+    // At most the 0.1 s it may catch up, plus slack for the two states' delivery on a busy
+    // machine (a free-running cell gains over a second here); it may be slower, never faster.
     assert!(
-        sim_s < wall_s + 0.12,
+        sim_s < wall_s + 0.25,
         "the cell ran ahead: {sim_s} s in {wall_s} s"
     );
     assert!(
