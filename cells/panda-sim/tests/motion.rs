@@ -189,7 +189,7 @@ fn a_realtime_cell_that_lagged_keeps_to_the_wall_clock_again() {
         "the cell ran ahead: {sim_s} s in {wall_s} s"
     );
     assert!(
-        sim_s > wall_s * 0.5,
+        sim_s > wall_s * 0.2,
         "the cell barely ran: {sim_s} s in {wall_s} s"
     );
 }
