@@ -85,12 +85,7 @@ fn servo_plugins(
     skill_lang::artifacts::primitive_calls(&program.steps, skills)
         .into_iter()
         .filter(|c| c.primitive == "servo")
-        .map(|c| {
-            c.args
-                .get("plugin")
-                .cloned()
-                .unwrap_or_else(|| "vision-grasp".into())
-        })
+        .filter_map(|c| c.args.get("plugin").cloned())
         .collect()
 }
 

@@ -3,6 +3,7 @@
 //! through the skills they use, with the object names the program gives.
 
 use crate::diag::Report;
+use crate::primitives::{self, Signature};
 use crate::skill::SkillDef;
 use crate::syntax::Step;
 use marked_yaml::Span;
@@ -58,7 +59,8 @@ fn effects(primitive: &str, args: &BTreeMap<String, String>) -> (Vec<Artifact>, 
 /// One primitive call of a program, with the arguments known before it runs.
 pub struct Call {
     pub primitive: String,
-    /// Literals and skill parameters (given or default); results of earlier steps are absent.
+    /// Literals, skill parameters and the primitive's defaults; results of earlier steps are
+    /// absent.
     pub args: BTreeMap<String, String>,
     /// The program's step it comes from.
     pub at: Span,
@@ -72,6 +74,17 @@ pub fn primitive_calls(steps: &[Step], skills: &[SkillDef]) -> Vec<Call> {
     for step in steps {
         let args = literal_args(step, &BTreeMap::new());
         expand(step.call.as_str(), args, step.call.span(), &skills, 0, &mut out);
+    }
+    let signatures: BTreeMap<String, Signature> = primitives::all()
+        .into_iter()
+        .map(|s| (s.name.clone(), s))
+        .collect();
+    for call in &mut out {
+        for p in signatures.get(&call.primitive).map_or(&[][..], |s| &s.params) {
+            if let Some(d) = &p.default {
+                call.args.entry(p.name.clone()).or_insert_with(|| d.clone());
+            }
+        }
     }
     out
 }

@@ -12,7 +12,7 @@ use cell_protocol::GripperAction;
 use graspnet::demo::Demo;
 use graspnet::symmetry::{DEFAULT_THRESHOLD, Symmetry};
 use serde::{Deserialize, Serialize};
-use std::collections::BTreeSet;
+use std::collections::{BTreeMap, BTreeSet};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -110,6 +110,11 @@ pub fn run(plan: &Plan, stop: &std::sync::atomic::AtomicBool) -> anyhow::Result<
     let jsonl = plan.out.join("episodes.jsonl");
     let mut episodes = load(&jsonl)?;
     let clock = clock_name(&c)?;
+    let recipes: BTreeMap<&str, Option<String>> = plan
+        .objects
+        .iter()
+        .map(|o| (o.as_str(), recipe(plan, o)))
+        .collect();
     let done: BTreeSet<(String, u64, String)> = episodes
         .iter()
         .map(|e| (e.object.clone(), e.seed, e.variant()))
@@ -119,7 +124,7 @@ pub fn run(plan: &Plan, stop: &std::sync::atomic::AtomicBool) -> anyhow::Result<
         .iter()
         .flat_map(|o| plan.seeds.clone().map(move |s| (o.clone(), s)))
         .filter(|(o, s)| {
-            let variant = variant(&plan.variant(), recipe(plan, o).as_deref(), Some(&clock));
+            let variant = variant(&plan.variant(), recipes[o.as_str()].as_deref(), Some(&clock));
             !done.contains(&(o.clone(), *s, variant))
         })
         .collect();
@@ -135,9 +140,11 @@ pub fn run(plan: &Plan, stop: &std::sync::atomic::AtomicBool) -> anyhow::Result<
         if stop.load(std::sync::atomic::Ordering::SeqCst) {
             break;
         }
-        let mut e = episode(plan, &exe, &config, &c, &object, seed)?;
-        e.recipe = recipe(plan, &object);
-        e.clock = Some(clock.clone());
+        let what = Variant {
+            recipe: recipes[object.as_str()].clone(),
+            clock: clock.clone(),
+        };
+        let e = episode(plan, &exe, &config, &c, &object, seed, what)?;
         if stop.load(std::sync::atomic::Ordering::SeqCst) {
             // Cut short by Ctrl-C: not a result; it runs again on resume.
             break;
@@ -170,6 +177,12 @@ fn truth_after_run(c: &Cell) -> anyhow::Result<cell_protocol::Truth> {
     }
 }
 
+/// What an episode records of its model and cell beside the plan's plugin.
+struct Variant {
+    recipe: Option<String>,
+    clock: String,
+}
+
 fn episode(
     plan: &Plan,
     exe: &Path,
@@ -177,6 +190,7 @@ fn episode(
     c: &Cell,
     object: &str,
     seed: u64,
+    what: Variant,
 ) -> anyhow::Result<Episode> {
     let demo = Demo::load(&plan.workspace.join("demos").join(object))?;
     let block = config
@@ -291,8 +305,8 @@ fn episode(
         seed,
         layout_seed,
         plugin: plan.variant(),
-        recipe: None,
-        clock: None,
+        recipe: what.recipe,
+        clock: Some(what.clock),
         moved_m: layout.moved_m[0].hypot(layout.moved_m[1]),
         turned_deg: layout.turned_deg,
         others: layout
