@@ -65,30 +65,39 @@ fn reflect(i: i64, n: i64) -> usize {
 
 /// Writes the `CROP`x`CROP` crop at `(cu, cv)` turned `angle_deg` into `out` (planar RGB).
 pub fn crop_into(frame: &Frame, cu: f32, cv: f32, angle_deg: f32, out: &mut [f32]) {
-    let (w, h) = (frame.width as i64, frame.height as i64);
-    let plane = frame.width * frame.height;
     let (s, c) = angle_deg.to_radians().sin_cos();
     let n = CROP * CROP;
+    let mut pixel = [0.0; 3];
     for i in 0..CROP {
         let dy = i as f32 - CROP_CENTRE;
         for j in 0..CROP {
             let dx = j as f32 - CROP_CENTRE;
             // counter-clockwise as seen with v pointing down
-            let u = cu + c * dx + s * dy;
-            let v = cv - s * dx + c * dy;
-            let (u0, v0) = (u.floor(), v.floor());
-            let (fu, fv) = (u - u0, v - v0);
-            let (u0, v0) = (u0 as i64, v0 as i64);
-            let (x0, x1) = (reflect(u0, w), reflect(u0 + 1, w));
-            let (y0, y1) = (reflect(v0, h), reflect(v0 + 1, h));
-            let (a, b) = (y0 * frame.width, y1 * frame.width);
-            let k = i * CROP + j;
-            for ch in 0..3 {
-                let p = &frame.data[ch * plane..(ch + 1) * plane];
-                let top = p[a + x0] + (p[a + x1] - p[a + x0]) * fu;
-                let bottom = p[b + x0] + (p[b + x1] - p[b + x0]) * fu;
-                out[ch * n + k] = top + (bottom - top) * fv;
+            frame.bilinear(cu + c * dx + s * dy, cv - s * dx + c * dy, &mut pixel);
+            for (ch, p) in pixel.iter().enumerate() {
+                out[ch * n + i * CROP + j] = *p;
             }
+        }
+    }
+}
+
+impl Frame {
+    /// The frame at `(u, v)`, bilinear, mirrored outside.
+    #[inline]
+    pub fn bilinear(&self, u: f32, v: f32, out: &mut [f32; 3]) {
+        let (w, h) = (self.width as i64, self.height as i64);
+        let plane = self.width * self.height;
+        let (u0, v0) = (u.floor(), v.floor());
+        let (fu, fv) = (u - u0, v - v0);
+        let (u0, v0) = (u0 as i64, v0 as i64);
+        let (x0, x1) = (reflect(u0, w), reflect(u0 + 1, w));
+        let (y0, y1) = (reflect(v0, h), reflect(v0 + 1, h));
+        let (a, b) = (y0 * self.width, y1 * self.width);
+        for (ch, o) in out.iter_mut().enumerate() {
+            let p = &self.data[ch * plane..(ch + 1) * plane];
+            let top = p[a + x0] + (p[a + x1] - p[a + x0]) * fu;
+            let bottom = p[b + x0] + (p[b + x1] - p[b + x0]) * fu;
+            *o = top + (bottom - top) * fv;
         }
     }
 }

@@ -1,7 +1,8 @@
 //! graspnet: a small CNN trained from ONE demonstration frame (Van Molle et al. 2018).
 //!
 //! - [`demo`]: demonstrations on disk (`demo.yaml` + `frame.png`)
-//! - [`frame`]: frames and rotated crops; [`sampler`]: the training and test samples
+//! - [`frame`]: frames and rotated crops; [`relight`]: the frame with its light turned;
+//!   [`sampler`]: the training and test samples; [`sheet`]: a contact sheet of them
 //! - [`symmetry`]: rotations under which the object looks the same
 //! - [`model`]: the network; [`train`], [`reptile`]: the recipes
 //! - [`export`]: ONNX with metadata, checked against tract; [`card`]: the model card
@@ -14,9 +15,11 @@ pub mod frame;
 pub mod likeness;
 pub mod model;
 pub mod recipe;
+pub mod relight;
 pub mod reptile;
 pub mod sampler;
 pub mod scene;
+pub mod sheet;
 pub mod symmetry;
 pub mod train;
 

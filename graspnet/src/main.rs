@@ -108,6 +108,25 @@ enum Command {
         #[arg(long, default_value_t = graspnet::symmetry::DEFAULT_THRESHOLD)]
         threshold: f32,
     },
+    /// Write a contact sheet of the first training samples for an object (PNG): positives
+    /// framed green, negatives red.
+    Samples {
+        #[arg(long)]
+        demos: PathBuf,
+        #[arg(long)]
+        object: String,
+        #[arg(long, value_enum, default_value = "multi")]
+        recipe: Recipe,
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        #[arg(long, default_value_t = 48)]
+        count: usize,
+        /// With the light turned in some (as `train --relight`).
+        #[arg(long)]
+        relight: bool,
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Train a GraspNet for one object and export it (ONNX + model card).
     Train {
         /// Folder of demonstrations (`<object>/demo.yaml` + `frame.png`).
@@ -126,6 +145,9 @@ enum Command {
         /// Label every rotation as the paper does, ignoring the object's symmetry.
         #[arg(long)]
         no_symmetry: bool,
+        /// Also train on samples with the light turned about the object (docs/graspnet.md).
+        #[arg(long)]
+        relight: bool,
         /// Where <object>.onnx and <object>.yaml go.
         #[arg(long, default_value = "models")]
         out: PathBuf,
@@ -358,6 +380,29 @@ fn main() -> anyhow::Result<()> {
                 println!("{a:>4} deg  {:.3}", curve[a]);
             }
         }
+        Command::Samples {
+            demos,
+            object,
+            recipe,
+            seed,
+            count,
+            relight,
+            out,
+        } => {
+            let (target, others) = split(load_all(&demos)?, &object, &demos)?;
+            let scheme = match recipe {
+                Recipe::Single => graspnet::sampler::Scheme::Single,
+                _ => graspnet::sampler::Scheme::Multi,
+            };
+            let symmetry = graspnet::recipe::symmetry_of(&target, true);
+            let frames = others.iter().map(|d| &d.frame).collect();
+            let sampler = graspnet::sampler::Sampler::new(&target.frame, frames, symmetry, scheme, seed);
+            let sampler = if relight { sampler.with_relight() } else { sampler };
+            graspnet::sheet::samples(&sampler, count)
+                .save(&out)
+                .with_context(|| format!("writing {}", out.display()))?;
+            println!("{}", out.display());
+        }
         Command::Train {
             demos,
             object,
@@ -365,6 +410,7 @@ fn main() -> anyhow::Result<()> {
             seed,
             iterations,
             no_symmetry,
+            relight,
             out,
             no_test,
         } => {
@@ -373,6 +419,7 @@ fn main() -> anyhow::Result<()> {
             let mut job = Job::new(recipe, seed);
             job.iterations = iterations;
             job.symmetry_aware = !no_symmetry;
+            job.relight = relight;
             job.cache_dir = Some(out.join("cache"));
             let stop = interrupt_flag()?;
             let mut bars = graspnet::progress::Bars::new(job.meta.outer_iterations);

@@ -45,6 +45,9 @@ pub struct Job {
     pub iterations: Option<usize>,
     /// Treat rotations under which the object looks the same as positives (beyond the paper).
     pub symmetry_aware: bool,
+    /// Training samples near the target drawn with the light turned too (crate::relight;
+    /// beyond the paper; off by default). Reptile's meta-training never draws them.
+    pub relight: bool,
     pub meta: ReptileOptions,
     /// Where Reptile's meta-learned weights are cached.
     pub cache_dir: Option<PathBuf>,
@@ -57,6 +60,7 @@ impl Job {
             seed,
             iterations: None,
             symmetry_aware: true,
+            relight: false,
             meta: ReptileOptions::paper(),
             cache_dir: None,
         }
@@ -127,6 +131,11 @@ pub fn run(
         scheme,
         job.seed,
     );
+    let sampler = if job.relight {
+        sampler.with_relight()
+    } else {
+        sampler
+    };
     let validation = Sampler::new(
         &target.frame,
         other_frames,

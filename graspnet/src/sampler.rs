@@ -16,13 +16,20 @@
 //!   their positives), any part of them within `OTHER_SHIFT` px of their centre, turned any
 //!   way, look-alikes (by colour, crate::likeness) drawn more often (beyond the paper: the
 //!   rotation search shows the network every object at every turn).
-//! - every sample: brightness and contrast factors uniform in [0.5, 1.5].
+//! - every sample: brightness and contrast factors uniform in [0.5, 1.5];
+//! - with `with_relight` (an option, off by default: it did not pay on held-out scenes,
+//!   docs/graspnet.md), training samples of the target near its centre (positives, near
+//!   misses, partly in view, turned): `RELIT_SHARE` of them with the light turned uniformly
+//!   within +-`LIGHT_TURN` degrees (crate::relight: the cell's light does not turn with the
+//!   block, so its shadow should not be part of the target). Validation and test keep the
+//!   paper's scheme.
 //!
 //! Each sample is drawn from its own ChaCha8 stream keyed by (seed, stream, index), so the
 //! same seed gives the same samples in any order and on any number of threads.
 
 use crate::frame::{Frame, brightness_contrast, crop_into};
 use crate::model::{CROP, PIXEL_MEAN, PIXEL_STD};
+use crate::relight::Relight;
 use crate::symmetry::Symmetry;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -46,6 +53,10 @@ const TURNED: (f32, f32) = (8.0, 18.0);
 const OTHER_SHIFT: f32 = 40.0;
 /// The fraction of negatives that are other objects (multi scheme).
 const OTHER_SHARE: f32 = 0.4;
+/// The share of training samples near the target's centre drawn with the light turned, and
+/// how far it turns: the rotation search's +-50 degrees and a little more.
+pub const RELIT_SHARE: f32 = 0.5;
+pub const LIGHT_TURN: f32 = 60.0;
 pub const BRIGHTNESS: (f32, f32) = (0.5, 1.5);
 pub const CONTRAST: (f32, f32) = (0.5, 1.5);
 
@@ -85,6 +96,8 @@ pub struct Spec {
     pub source: usize,
     pub centre: (f32, f32),
     pub angle: f32,
+    /// How far the light is turned about the target (degrees; 0 as demonstrated).
+    pub light: f32,
     pub brightness: f32,
     pub contrast: f32,
 }
@@ -99,6 +112,7 @@ pub struct Sampler<'a> {
     target: &'a Frame,
     others: Vec<&'a Frame>,
     symmetry: Symmetry,
+    relight: Option<Relight>,
     scheme: Scheme,
     seed: u64,
     /// Cumulative draw weights of `others` (look-alikes more often; crate::likeness).
@@ -126,6 +140,7 @@ impl<'a> Sampler<'a> {
             })
             .collect();
         Self {
+            relight: None,
             target,
             others,
             symmetry,
@@ -133,6 +148,13 @@ impl<'a> Sampler<'a> {
             seed,
             others_cdf,
         }
+    }
+
+    /// Training samples near the target with the light turned too (none where the target's
+    /// frame has no object at its centre to keep still).
+    pub fn with_relight(mut self) -> Self {
+        self.relight = Relight::new(self.target);
+        self
     }
 
     pub fn symmetry(&self) -> &Symmetry {
@@ -156,12 +178,24 @@ impl<'a> Sampler<'a> {
         let mut rng = self.rng(stream, index);
         let brightness = uniform(&mut rng, BRIGHTNESS);
         let contrast = uniform(&mut rng, CONTRAST);
+        // Drawn only when relighting, so that without it the samples are as they were.
+        let relit = stream == Stream::Train && self.relight.is_some();
+        let light = match relit && rng.random::<f32>() < RELIT_SHARE {
+            true => uniform(&mut rng, (-LIGHT_TURN, LIGHT_TURN)),
+            false => 0.0,
+        };
         let centre = self.target.centre();
         let spec = |kind, source, centre, angle| Spec {
             kind,
             source,
             centre,
             angle,
+            // Far samples and other objects keep their light: they are anywhere anyway.
+            light: if matches!(kind, Kind::Far | Kind::Other) {
+                0.0
+            } else {
+                light
+            },
             brightness,
             contrast,
         };
@@ -240,7 +274,10 @@ impl<'a> Sampler<'a> {
         } else {
             self.others[spec.source - 1]
         };
-        crop_into(frame, spec.centre.0, spec.centre.1, spec.angle, out);
+        match (&self.relight, spec.source) {
+            (Some(r), 0) => r.crop_into(frame, spec.centre, spec.angle, spec.light, out),
+            _ => crop_into(frame, spec.centre.0, spec.centre.1, spec.angle, out),
+        }
         brightness_contrast(out, spec.brightness, spec.contrast);
         for v in out.iter_mut() {
             *v = (*v - PIXEL_MEAN) / PIXEL_STD;

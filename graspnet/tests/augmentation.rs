@@ -4,6 +4,7 @@
 
 mod common;
 
+use graspnet::model::CROP;
 use graspnet::sampler::*;
 use graspnet::symmetry::Symmetry;
 
@@ -181,4 +182,70 @@ fn symmetric_positives_are_turned_about_the_object_not_the_frame() {
             "at {a}: {about_object} vs {about_frame}"
         );
     }
+}
+
+#[test]
+fn training_samples_near_the_target_turn_the_light_and_keep_the_block() {
+    let (target, others) = common::split("red_cube");
+    let frames = others.iter().map(|d| &d.frame).collect();
+    let plain = Sampler::new(&target.frame, frames, Symmetry::none(), Scheme::Multi, 4);
+    let unlit: Vec<Spec> = (0..2_000).map(|i| plain.spec(Stream::Train, i)).collect();
+    assert!(unlit.iter().all(|s| s.light == 0.0), "off unless asked for");
+    let s = plain.with_relight();
+    let train: Vec<Spec> = (0..20_000).map(|i| s.spec(Stream::Train, i)).collect();
+    let positives: Vec<&Spec> = train.iter().filter(|s| s.kind == Kind::Positive).collect();
+    let relit = positives.iter().filter(|s| s.light != 0.0).count() as f32 / positives.len() as f32;
+    assert!(
+        (relit - RELIT_SHARE).abs() < 0.02,
+        "share of relit positives {relit}"
+    );
+    assert!(train.iter().all(|s| s.light.abs() <= LIGHT_TURN));
+    let far_and_others = train.iter().filter(|s| matches!(s.kind, Kind::Far | Kind::Other));
+    assert!(far_and_others.into_iter().all(|s| s.light == 0.0));
+    let near = train
+        .iter()
+        .filter(|s| matches!(s.kind, Kind::Turned | Kind::NearMiss));
+    let near: Vec<&Spec> = near.collect();
+    let relit = near.iter().filter(|s| s.light != 0.0).count() as f32 / near.len() as f32;
+    assert!(
+        (relit - RELIT_SHARE).abs() < 0.04,
+        "turned and near-miss negatives relit too: {relit}"
+    );
+    for stream in [Stream::Validation, Stream::Test] {
+        assert!(
+            (0..2_000).all(|i| s.spec(stream, i).light == 0.0),
+            "{stream:?} keeps the paper's scheme"
+        );
+    }
+
+    // The block's own pixels (the middle of the cube) do not change with the light; the
+    // table around it does.
+    let spec = Spec {
+        angle: 0.0,
+        light: 0.0,
+        brightness: 1.0,
+        contrast: 1.0,
+        ..*positives[0]
+    };
+    let spec = Spec {
+        centre: target.frame.centre(),
+        ..spec
+    };
+    let crop = |light| {
+        let mut out = vec![0.0; 3 * CROP * CROP];
+        s.render(&Spec { light, ..spec }, &mut out);
+        out
+    };
+    let (plain, turned) = (crop(0.0), crop(45.0));
+    let at = |v: &[f32], x: usize, y: usize| [0, 1, 2].map(|c| v[c * CROP * CROP + y * CROP + x]);
+    for (x, y) in [(64, 64), (58, 70), (70, 58)] {
+        assert_eq!(at(&plain, x, y), at(&turned, x, y), "the block at ({x}, {y})");
+    }
+    let changed = (0..CROP * CROP)
+        .filter(|&k| (plain[k] - turned[k]).abs() > 0.05)
+        .count();
+    assert!(
+        changed > CROP * CROP / 10,
+        "the table and shadow turn: {changed} pixels changed"
+    );
 }
