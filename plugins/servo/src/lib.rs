@@ -61,13 +61,34 @@ impl ServoConfig {
         r
     }
 
+    /// The unrotated view, then the rotations half a step off the candidates (midway between
+    /// each two neighbours), for a search after one that saw nothing: a block turned between
+    /// two candidates is as far from both as the step allows, at the edge of what GraspNet
+    /// answers to. Only the unrotated view when there is no rotation search.
+    pub fn half_step_rotations(&self) -> Vec<f32> {
+        let mut r = vec![0.0];
+        if self.rotation_step_deg > 0.0 {
+            let n = (self.rotation_max_deg / self.rotation_step_deg).floor() as i32;
+            for k in 1..=n {
+                let a = (k as f32 - 0.5) * self.rotation_step_deg;
+                r.extend([-a, a]);
+            }
+        }
+        r
+    }
+
     /// While tracking a target last seen turned `last_deg`: the unrotated view first, then the
-    /// candidate rotations one step either side of `last_deg` (and `last_deg` itself).
+    /// candidate rotations one step either side of `last_deg`, and `last_deg` itself (a
+    /// half-step rotation is no candidate).
     pub fn tracking_rotations(&self, last_deg: f32) -> Vec<f32> {
         let near = self.rotation_step_deg * 1.001;
         let mut r = vec![0.0];
+        let candidates = self.rotations();
+        if last_deg != 0.0 && !candidates.contains(&last_deg) {
+            r.push(last_deg);
+        }
         r.extend(
-            self.rotations()
+            candidates
                 .into_iter()
                 .skip(1)
                 .filter(|a| (a - last_deg).abs() <= near),
@@ -196,6 +217,19 @@ mod tests {
             ..Default::default()
         };
         assert_eq!(fixed.tracking_rotations(0.0), [0.0]);
+        assert_eq!(cfg.tracking_rotations(25.0), [0.0, 25.0, 20.0, 30.0]);
+    }
+
+    #[test]
+    fn half_steps_lie_between_every_two_candidates() {
+        let r = ServoConfig::default().half_step_rotations();
+        let expected = [0.0, -5.0, 5.0, -15.0, 15.0, -25.0, 25.0, -35.0, 35.0, -45.0, 45.0];
+        assert_eq!(r, expected, "the unrotated view first: it alone can be aligned");
+        let fixed = ServoConfig {
+            rotation_max_deg: 0.0,
+            ..Default::default()
+        };
+        assert_eq!(fixed.half_step_rotations(), [0.0]);
     }
 
     #[test]

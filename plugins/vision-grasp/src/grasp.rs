@@ -9,7 +9,10 @@
 //! the rotations next to the last winner (`ServoConfig::tracking_rotations`): a few small
 //! windows instead of eleven whole frames. A step that loses the target searches
 //! the whole frame again, at once; so does one just after the whole search, to place the first
-//! window exactly. Same frames in the same order, same actions.
+//! window exactly. A whole search that saw nothing is followed by one over the rotations half
+//! a step off the candidates (then the candidates again, and so on): a block turned midway
+//! between two candidates is at the edge of what the network answers to from both. Same frames
+//! in the same order, same actions.
 
 use crate::meta::ModelMeta;
 use crate::net::Net;
@@ -22,6 +25,8 @@ pub struct Grasp {
     rotations: Vec<f32>,
     /// The last sighting: where (frame pixels) and how turned.
     track: Option<Candidate>,
+    /// Whole searches in a row that saw nothing.
+    misses: usize,
 }
 
 /// A step's outcome: the controller's decision, the candidate rotations, the winner's index.
@@ -51,6 +56,7 @@ impl Grasp {
             servo,
             rotations,
             track: None,
+            misses: 0,
         })
     }
 
@@ -80,6 +86,7 @@ impl Grasp {
             }
         }
         let whole = self.whole(&planes)?;
+        self.misses = if whole.decision.seen { 0 } else { self.misses + 1 };
         if !(tracking && whole.decision.seen) {
             return Ok(whole);
         }
@@ -91,14 +98,19 @@ impl Grasp {
         Ok(refined)
     }
 
-    /// Every rotation of the whole frame, turned about its centre.
+    /// Every rotation of the whole frame, turned about its centre: the candidates, or after
+    /// an odd number of misses the half steps between them.
     fn whole(&mut self, planes: &Pixels) -> Result<Outcome, String> {
         let (w, h) = (planes.width, planes.height);
         let centre = ((w as f32 - 1.0) / 2.0, (h as f32 - 1.0) / 2.0);
-        let mut candidates = Vec::with_capacity(self.rotations.len());
+        let rotations = match self.misses % 2 == 1 && self.rotations.len() > 1 {
+            true => self.servo.half_step_rotations(),
+            false => self.rotations.clone(),
+        };
+        let mut candidates = Vec::with_capacity(rotations.len());
         let unrotated = planes.planes();
         let mut turned = Vec::new();
-        for &deg in &self.rotations {
+        for &deg in &rotations {
             let input = if deg == 0.0 {
                 &unrotated.data
             } else {
