@@ -249,3 +249,21 @@ fn training_samples_near_the_target_turn_the_light_and_keep_the_block() {
         "the table and shadow turn: {changed} pixels changed"
     );
 }
+
+#[test]
+fn the_contact_sheet_frames_positives_green_and_negatives_red() {
+    let (target, _) = common::split("purple_l");
+    let s = Sampler::new(&target.frame, vec![], Symmetry::none(), Scheme::Single, 0);
+    let sheet = graspnet::sheet::samples(&s, 12);
+    let cell = CROP as u32 + 6;
+    assert_eq!((sheet.width(), sheet.height()), (8 * cell, 2 * cell));
+    // Even indices are positives, odd ones negatives (a corner of each frame).
+    assert_eq!(sheet.get_pixel(0, 0).0, [0, 170, 0]);
+    assert_eq!(sheet.get_pixel(cell, 0).0, [200, 0, 0]);
+    // Inside a frame: the sample itself, the centre of a positive on the purple L.
+    let p = sheet.get_pixel(3 + CROP as u32 / 2, 3 + CROP as u32 / 2).0;
+    assert!(
+        p[2] > p[1] + 60 && p[0] > p[1] + 30,
+        "purple at a positive's centre: {p:?}"
+    );
+}
