@@ -243,4 +243,34 @@ fn a_plugin_that_fails_mid_servo_stops_the_arm_and_fails_the_step() {
         let s = sim.client().state(e2e::T).unwrap();
         assert_eq!(s.mode, ArmMode::Idle, "{mode}: the arm is not stopped: {s:?}");
     }
+
+    // A plugin that never sees the target: the servo looks from four look-outs 5 cm around
+    // where it started, then fails the step, the arm still at the last look-out.
+    let before = sim.client().state(e2e::T).unwrap().ee_pose.xyz();
+    let program = ws.program(
+        "servo-blind",
+        "  - {call: servo, with: {object: teal_pentagon, plugin: template-match, config: read}}\n",
+    );
+    let done = run(cellhost_run(&program, &sim, &["--plugins", &plugins]));
+    assert_eq!(done.status.code(), Some(3), "{}", done.log);
+    assert_eq!(
+        done.log.matches("not seen yet: looking from").count(),
+        4,
+        "{}",
+        done.log
+    );
+    assert!(
+        done.log
+            .contains("not seen from where the servo started nor from the 4 look-outs 5 cm around it"),
+        "{}",
+        done.log
+    );
+    let s = sim.client().state(e2e::T).unwrap();
+    assert_eq!(s.mode, ArmMode::Idle, "the arm is not stopped: {s:?}");
+    let after = s.ee_pose.xyz();
+    let moved = [after[0] - before[0], after[1] - before[1], after[2] - before[2]];
+    assert!(
+        moved[0].abs() < 0.003 && (moved[1] + 0.05).abs() < 0.003 && moved[2].abs() < 0.003,
+        "the last look-out is 5 cm in -y of the start: moved {moved:?}"
+    );
 }

@@ -24,6 +24,15 @@ const MAX_YAW_RATE: f64 = 0.4;
 const ALIGNED_FRAMES: usize = 3;
 /// Not seen on this many frames in a row: the target is not there.
 const UNSEEN_FRAMES: usize = 15;
+/// Never seen yet after this many frames (a search over the candidate rotations, one half a
+/// step off them, and the first again) from where the servo stands: it looks from the next
+/// look-out instead.
+const LOOK_AFTER: usize = 3;
+/// The look-outs, metres from where the servo started (base frame, the same height and turn).
+/// A block at the edge of the 8 cm it may have moved is seen from the side there (its wall,
+/// its shadow further off), unlike the block right under the camera that the network was
+/// taught; from a look-out 5 cm towards it, it is seen much as taught.
+const LOOKOUTS_M: [[f64; 2]; 4] = [[0.05, 0.0], [0.0, 0.05], [-0.05, 0.0], [0.0, -0.05]];
 /// While servoing in lockstep, the simulator waits this long for each step: a whole-frame
 /// search must not let the cell run on without its controller.
 const LOCKSTEP_PATIENCE_MS: u64 = 5_000;
@@ -77,6 +86,8 @@ struct Summary {
     /// the plugin lost the target); each costs the frames that arrive meanwhile.
     slow_steps: usize,
     swaps: u64,
+    /// Look-outs the camera moved to before it first saw the target.
+    lookouts: usize,
     outcome: String,
     last_action: Option<ActionJson>,
 }
@@ -169,7 +180,14 @@ pub fn servo(ctx: &mut Ctx, args: &Args) -> anyhow::Result<Option<Value>> {
     };
     let mut phases = vec![];
     let stale = if lockstep { STALE_LOCKSTEP } else { STALE };
-    let result = run_loop(ctx, &mut hot, timeout, stale, &mut summary, &mut phases);
+    let result = run_loop(
+        ctx,
+        &mut hot,
+        timeout,
+        (stale, patience),
+        &mut summary,
+        &mut phases,
+    );
     ctx.halt();
     overlays(ctx, &mut hot, phases);
     if let Some(ms) = patience {
@@ -215,21 +233,41 @@ fn patience(ctx: &Ctx, ms: u64) -> anyhow::Result<u64> {
     Ok(before)
 }
 
+/// The first frame from where the arm stands: a command first, for which a lockstep cell
+/// renders its next frame.
+fn fresh_frame(ctx: &Ctx) -> anyhow::Result<Frame> {
+    ctx.cell.skip_frames();
+    ctx.halt();
+    Ok(ctx.cell.next_frame(Duration::from_secs(2))?)
+}
+
+/// Moves the camera to a look-out. A lockstep cell waits for its controller on every frame,
+/// and a move sends none: the patience it had before the servo, for the move.
+fn look_from(ctx: &mut Ctx, pose: Pose, patience_before: Option<u64>) -> anyhow::Result<()> {
+    if let Some(ms) = patience_before {
+        patience(ctx, ms)?;
+    }
+    ctx.cell.move_to(pose, Some(0.1), T)?;
+    if patience_before.is_some() {
+        patience(ctx, LOCKSTEP_PATIENCE_MS)?;
+    }
+    Ok(())
+}
+
 fn run_loop(
     ctx: &mut Ctx,
     hot: &mut HotPlugin,
     timeout_s: f64,
-    stale: Duration,
+    (stale, patience_before): (Duration, Option<u64>),
     summary: &mut Summary,
     phases: &mut Vec<Phase>,
 ) -> anyhow::Result<Pose> {
-    // A command first: a lockstep cell renders its next frame for it.
-    ctx.cell.skip_frames();
-    ctx.halt();
-    let mut frame = ctx.cell.next_frame(Duration::from_secs(2))?;
+    let mut frame = fresh_frame(ctx)?;
     let (t0, seq0, wall0) = (frame.meta.stamp_ns, frame.meta.seq, Instant::now());
+    let start = frame.meta.ee_pose;
+    let mut lookouts = LOOKOUTS_M.iter();
     let mut step_ms = vec![];
-    let (mut aligned, mut unseen) = (0, 0);
+    let (mut aligned, mut unseen, mut ever_seen) = (0, 0, false);
     let mut phase = "";
     loop {
         ctx.cell.check()?;
@@ -268,12 +306,36 @@ fn run_loop(
             });
         }
         unseen = if action.seen { 0 } else { unseen + 1 };
+        ever_seen |= action.seen;
         aligned = if action.aligned { aligned + 1 } else { 0 };
         let frame_ms = 1e3 / ctx.config.camera.rate_hz;
         finish_summary(summary, &step_ms, &frame, (t0, seq0, wall0), frame_ms);
         if aligned >= ALIGNED_FRAMES {
             ctx.halt();
             return Ok(frame.meta.ee_pose);
+        }
+        if !ever_seen && unseen >= LOOK_AFTER {
+            ctx.halt();
+            let Some([dx, dy]) = lookouts.next() else {
+                bail!(
+                    "{} not seen from where the servo started nor from the {} look-outs {:.0} cm around it",
+                    summary.object,
+                    LOOKOUTS_M.len(),
+                    LOOKOUTS_M[0][0] * 100.0
+                );
+            };
+            let [x, y, z] = start.xyz();
+            let to = Pose::top_down([x + dx, y + dy, z], start.yaw());
+            ctx.report.log(format!(
+                "  {} not seen yet: looking from {}",
+                summary.object,
+                Value::Pose(to)
+            ));
+            look_from(ctx, to, patience_before)?;
+            summary.lookouts += 1;
+            unseen = 0;
+            frame = fresh_frame(ctx)?;
+            continue;
         }
         if unseen >= UNSEEN_FRAMES {
             ctx.halt();
