@@ -44,6 +44,12 @@ fn taught_blocks_are_picked_wherever_they_lie_even_next_to_their_look_alike() {
         assert!(ws.path().join(format!("demos/{b}/frame.png")).exists());
         assert!(ws.path().join(format!("models/{b}.onnx")).exists());
     }
+    // Every block taught at the turn nearer home's of the two that grasp the same, so that the
+    // wrist has room for the servo's turns either way.
+    for demo in graspnet::demo::load_all(&ws.path().join("demos")).unwrap() {
+        let yaw = cell_protocol::Pose(demo.record.grasp_pose).yaw().to_degrees();
+        assert!(yaw.abs() <= 90.01, "{} taught at yaw {yaw:.1}", demo.name());
+    }
 
     for (i, b) in BLOCKS.iter().enumerate() {
         let program = ws.program(

@@ -34,13 +34,20 @@ fn sim_operator(ctx: &mut Ctx, object: &str) -> anyhow::Result<Pose> {
         .with_context(|| format!("the simulator reports no {}", block.id))?;
     anyhow::ensure!(!obj.parked, "{object} is parked off the table");
     let [x, y, _] = obj.pose.xyz();
-    // A parallel gripper turned half a turn makes the same grasp: take the turn nearer the
-    // tool's current one (joint 7 has limits, and a straight-line move turns the short way).
-    let now = ctx.state_now()?.ee_pose.yaw();
+    // A parallel gripper turned half a turn makes the same grasp: take the turn nearer home's,
+    // where the wrist has room both ways for the servo's turns. (Nearer the tool's current
+    // turn, as before, taught half the blocks at yaw 180 after one another, and the servo then
+    // ran joint 7 into its limit turning towards a block turned further: the half cylinder,
+    // centred, held at a 10-degree turn for 20 s.)
+    let home = ctx
+        .config
+        .poses
+        .get("home")
+        .map_or(0.0, |h| h.yaw_deg.to_radians());
     let want = (obj.yaw_deg + block.grasp_yaw_deg).to_radians();
     let yaw = [want, want + PI, want - PI]
         .into_iter()
-        .min_by(|a, b| angle_gap(*a, now).abs().total_cmp(&angle_gap(*b, now).abs()))
+        .min_by(|a, b| angle_gap(*a, home).abs().total_cmp(&angle_gap(*b, home).abs()))
         .expect("three candidates");
     let table = ctx.config.table.height;
     let grasp = Pose::top_down([x, y, table + (obj.top_z / 2.0 - 0.005).max(0.006)], yaw);
