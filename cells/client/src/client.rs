@@ -18,6 +18,8 @@ use zenoh::sample::{Sample, SampleKind};
 /// Waits are cut into slices this long, so that a vanished cell or an interrupt is noticed
 /// within one slice rather than at the end of a long timeout.
 const SLICE: Duration = Duration::from_millis(10);
+/// How many unread events a client keeps (the oldest go first).
+const EVENTS_KEPT: usize = 256;
 
 #[derive(Debug, thiserror::Error)]
 pub enum CellError {
@@ -54,7 +56,7 @@ pub struct Cell {
     keys: Keys,
     frames: Subscriber<RingChannelHandler<Sample>>,
     states: Subscriber<RingChannelHandler<Sample>>,
-    events: Subscriber<FifoChannelHandler<Sample>>,
+    events: Subscriber<RingChannelHandler<Sample>>,
     twist: Publisher<'static>,
     /// Set when the cell's liveliness token goes away (the process died, the link broke).
     lost: Arc<AtomicBool>,
@@ -80,7 +82,15 @@ impl Cell {
             .with(RingChannel::new(1))
             .wait()
             .map_err(zerr)?;
-        let events = session.declare_subscriber(keys.events()).wait().map_err(zerr)?;
+        // The latest events, older ones dropped: a client that does not read them for a while
+        // (an evaluation between its episodes) must not block its whole session. zenoh's
+        // default FIFO of 256 did, once a long evaluation had seen 256 events: the cell then
+        // closed its transport and every later query timed out.
+        let events = session
+            .declare_subscriber(keys.events())
+            .with(RingChannel::new(EVENTS_KEPT))
+            .wait()
+            .map_err(zerr)?;
         // A command must not vanish under congestion (a lockstep cell would wait for it).
         let twist = session
             .declare_publisher(keys.cmd_twist())
