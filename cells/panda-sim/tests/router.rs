@@ -1,4 +1,5 @@
-//! Host and cell on different machines talk through a zenoh router: both run as clients.
+//! Sessions between host and cell: on different machines through a zenoh router (both run as
+//! clients), and a controller that reads no events for a long while.
 
 mod common;
 
