@@ -8,8 +8,13 @@ use cell_protocol::{Endpoints, Pose, zenoh_config};
 use common::{Sim, T, connect, endpoint, free_port};
 use zenoh::Wait;
 
+/// One test at a time: each takes free ports and binds them a moment later, and two tests
+/// in parallel once drew the same one.
+static PORTS: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
 #[test]
 fn cell_and_controller_meet_through_a_router() {
+    let _one = PORTS.lock().unwrap_or_else(|e| e.into_inner());
     let port = free_port();
     let router = zenoh::open(
         zenoh_config(&Endpoints {
@@ -40,35 +45,43 @@ fn cell_and_controller_meet_through_a_router() {
 /// its episodes) keeps its session: it holds the latest events, and its queries are answered.
 #[test]
 fn a_client_that_reads_no_events_keeps_its_session() {
+    use cell_client::Cell;
     use cell_protocol::{ErrorCode, Event, Level, VERSION, encode};
-    use std::sync::mpsc;
     use std::time::Duration;
 
+    let _one = PORTS.lock().unwrap_or_else(|e| e.into_inner());
     let sim = Sim::start("lockstep");
-    let c = sim.client();
     // Events as the cell publishes them (reliable, blocking under congestion), a thousand of
-    // them, from a session of the test's own, into the cell's event key.
-    let key = c.keys().events();
-    let to = endpoint(sim.port);
-    let (done, published) = mpsc::channel();
-    std::thread::spawn(move || {
-        let session = zenoh::open(
-            zenoh_config(&Endpoints {
-                mode: ZenohMode::Peer,
-                listen: vec![],
-                connect: vec![to],
-                multicast_scouting: false,
-            })
-            .unwrap(),
-        )
+    // them into the cell's event key, from a session of the test's own that the controller
+    // also connects to (peers do not route for each other).
+    let port = free_port();
+    let injector = zenoh::open(
+        zenoh_config(&Endpoints {
+            mode: ZenohMode::Peer,
+            listen: vec![endpoint(port)],
+            connect: vec![],
+            multicast_scouting: false,
+        })
+        .unwrap(),
+    )
+    .wait()
+    .unwrap();
+    let endpoints = Endpoints {
+        mode: ZenohMode::Peer,
+        listen: vec![],
+        connect: vec![endpoint(sim.port), endpoint(port)],
+        multicast_scouting: false,
+    };
+    let c = Cell::connect(&sim.cell, &endpoints).expect("zenoh session opens");
+    c.wait_alive(T).expect("the cell's liveliness token appears");
+    let publisher = injector
+        .declare_publisher(c.keys().events())
+        .congestion_control(zenoh::qos::CongestionControl::Block)
         .wait()
         .unwrap();
-        let publisher = session
-            .declare_publisher(key)
-            .congestion_control(zenoh::qos::CongestionControl::Block)
-            .wait()
-            .unwrap();
-        std::thread::sleep(Duration::from_millis(500));
+    std::thread::sleep(Duration::from_millis(500));
+    let (done, published) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
         for i in 0..1000u64 {
             let e = Event {
                 v: VERSION,
@@ -80,7 +93,6 @@ fn a_client_that_reads_no_events_keeps_its_session() {
             publisher.put(encode(&e)).wait().unwrap();
         }
         done.send(()).unwrap();
-        std::thread::sleep(Duration::from_secs(2));
     });
     published
         .recv_timeout(Duration::from_secs(20))
@@ -94,4 +106,5 @@ fn a_client_that_reads_no_events_keeps_its_session() {
         events.len()
     );
     assert_eq!(events.last().unwrap().message, "event 999", "the latest are kept");
+    drop(injector);
 }

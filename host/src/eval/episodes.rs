@@ -424,10 +424,33 @@ pub fn summary(episodes: &[Episode]) -> String {
     out
 }
 
-/// The part of a failure message after the step's place.
+/// The part of a failure message after the step's place, without what every failure says
+/// (the arm was stopped), cut at a word within `SHORT` characters, fit for a table cell.
 fn short(reason: &str) -> String {
+    const SHORT: usize = 110;
     let r = reason.rsplit("failed: ").next().unwrap_or(reason);
-    r.chars().take(90).collect()
+    let r = r.trim_end_matches("; the arm was stopped").replace('|', "/");
+    if r.chars().count() <= SHORT {
+        return r;
+    }
+    let cut: String = r.chars().take(SHORT).collect();
+    let words = cut.rsplit_once(' ').map_or(cut.as_str(), |(head, _)| head);
+    format!("{}...", words.trim_end_matches([',', ';', ':']))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::short;
+
+    #[test]
+    fn a_failure_is_cut_at_a_word_without_what_every_failure_says() {
+        let r = "pick.yaml:20:11 (called from p.yaml:7:12): `servo` failed: red_cube not seen in 15 frames in a row; the arm was stopped";
+        assert_eq!(short(r), "red_cube not seen in 15 frames in a row");
+        let long = format!("`descend` failed: the cell refused: {}", "far ".repeat(40));
+        let s = short(&long);
+        assert!(s.ends_with("far...") && s.chars().count() <= 113, "{s}");
+        assert_eq!(short("a | b"), "a / b", "a table cell stays one cell");
+    }
 }
 
 /// The evaluation's pictures in `dir`: success by how far the block was moved and by how far
