@@ -438,21 +438,6 @@ fn short(reason: &str) -> String {
     format!("{}...", words.trim_end_matches([',', ';', ':']))
 }
 
-#[cfg(test)]
-mod tests {
-    use super::short;
-
-    #[test]
-    fn a_failure_is_cut_at_a_word_without_what_every_failure_says() {
-        let r = "pick.yaml:20:11 (called from p.yaml:7:12): `servo` failed: red_cube not seen in 15 frames in a row; the arm was stopped";
-        assert_eq!(short(r), "red_cube not seen in 15 frames in a row");
-        let long = format!("`descend` failed: the cell refused: {}", "far ".repeat(40));
-        let s = short(&long);
-        assert!(s.ends_with("far...") && s.chars().count() <= 113, "{s}");
-        assert_eq!(short("a | b"), "a / b", "a table cell stays one cell");
-    }
-}
-
 /// The evaluation's pictures in `dir`: success by how far the block was moved and by how far
 /// it was turned, and the servo's loop rates. Returns the files written.
 pub fn plots(dir: &Path, episodes: &[Episode]) -> anyhow::Result<Vec<PathBuf>> {
@@ -523,4 +508,19 @@ pub fn plots(dir: &Path, episodes: &[Episode]) -> anyhow::Result<Vec<PathBuf>> {
     )?;
     written.push(loop_rate);
     Ok(written)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::short;
+
+    #[test]
+    fn a_failure_is_cut_at_a_word_without_what_every_failure_says() {
+        let r = "pick.yaml:20:11 (called from p.yaml:7:12): `servo` failed: red_cube not seen in 15 frames in a row; the arm was stopped";
+        assert_eq!(short(r), "red_cube not seen in 15 frames in a row");
+        let long = format!("`descend` failed: the cell refused: {}", "far ".repeat(40));
+        let s = short(&long);
+        assert!(s.ends_with("far...") && s.chars().count() <= 113, "{s}");
+        assert_eq!(short("a | b"), "a / b", "a table cell stays one cell");
+    }
 }
