@@ -12,21 +12,22 @@ use zenoh::Wait;
 /// in parallel once drew the same one.
 static PORTS: std::sync::Mutex<()> = std::sync::Mutex::new(());
 
+/// A zenoh session of the test's own, no scouting.
+fn session(mode: ZenohMode, listen: Vec<String>, connect: Vec<String>) -> zenoh::Session {
+    let endpoints = Endpoints {
+        mode,
+        listen,
+        connect,
+        multicast_scouting: false,
+    };
+    zenoh::open(zenoh_config(&endpoints).unwrap()).wait().unwrap()
+}
+
 #[test]
 fn cell_and_controller_meet_through_a_router() {
     let _one = PORTS.lock().unwrap_or_else(|e| e.into_inner());
     let port = free_port();
-    let router = zenoh::open(
-        zenoh_config(&Endpoints {
-            mode: ZenohMode::Router,
-            listen: vec![endpoint(port)],
-            connect: vec![],
-            multicast_scouting: false,
-        })
-        .unwrap(),
-    )
-    .wait()
-    .unwrap();
+    let router = session(ZenohMode::Router, vec![endpoint(port)], vec![]);
     let sim = Sim::start_with(
         "lockstep",
         &["--mode", "client", "--connect", &endpoint(port)],
@@ -55,17 +56,7 @@ fn a_client_that_reads_no_events_keeps_its_session() {
     // them into the cell's event key, from a session of the test's own that the controller
     // also connects to (peers do not route for each other).
     let port = free_port();
-    let injector = zenoh::open(
-        zenoh_config(&Endpoints {
-            mode: ZenohMode::Peer,
-            listen: vec![endpoint(port)],
-            connect: vec![],
-            multicast_scouting: false,
-        })
-        .unwrap(),
-    )
-    .wait()
-    .unwrap();
+    let injector = session(ZenohMode::Peer, vec![endpoint(port)], vec![]);
     let endpoints = Endpoints {
         mode: ZenohMode::Peer,
         listen: vec![],

@@ -50,15 +50,7 @@ impl Default for ServoConfig {
 impl ServoConfig {
     /// The candidate rotations, the unrotated view first.
     pub fn rotations(&self) -> Vec<f32> {
-        let mut r = vec![0.0];
-        if self.rotation_step_deg > 0.0 {
-            let n = (self.rotation_max_deg / self.rotation_step_deg).floor() as i32;
-            for k in 1..=n {
-                let a = k as f32 * self.rotation_step_deg;
-                r.extend([-a, a]);
-            }
-        }
-        r
+        self.fan(0.0)
     }
 
     /// The unrotated view, then the rotations half a step off the candidates (midway between
@@ -66,11 +58,16 @@ impl ServoConfig {
     /// two candidates is as far from both as the step allows, at the edge of what GraspNet
     /// answers to. Only the unrotated view when there is no rotation search.
     pub fn half_step_rotations(&self) -> Vec<f32> {
+        self.fan(0.5)
+    }
+
+    /// 0, then -a, +a for a = (k - `back`) steps, k = 1 .. as many steps as the range holds.
+    fn fan(&self, back: f32) -> Vec<f32> {
         let mut r = vec![0.0];
         if self.rotation_step_deg > 0.0 {
             let n = (self.rotation_max_deg / self.rotation_step_deg).floor() as i32;
             for k in 1..=n {
-                let a = (k as f32 - 0.5) * self.rotation_step_deg;
+                let a = (k as f32 - back) * self.rotation_step_deg;
                 r.extend([-a, a]);
             }
         }
