@@ -9,9 +9,9 @@
 //! - negative: a crop at least `POSITION_MARGIN` px off the centre, or turned at least
 //!   `ROTATION_MARGIN` degrees from every such orientation, so no negative is visually a
 //!   positive. The mix (fractions of negatives):
-//!   far (anywhere, any turn) 40%, near miss (8-24 px off, turned like a positive) 20%,
-//!   partly in view (40-90 px off) 15%, turned (centred, 5-15 degrees) 15%, turned far
-//!   (centred, any turn beyond the margin) 10%;
+//!   far (anywhere, any turn) 35%, near miss (8-24 px off, turned like a positive) 20%,
+//!   partly in view (40-90 px off) 15%, turned (centred, 8-18 degrees) 15%, turned far
+//!   (0-40 px off, any turn beyond the margin) 15%;
 //!   with the multi scheme `OTHER_SHARE` of the negatives are instead other objects (the paper:
 //!   their positives), any part of them within `OTHER_SHIFT` px of their centre, turned any
 //!   way, look-alikes (by colour, crate::likeness) drawn more often (beyond the paper: the
@@ -36,9 +36,9 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
 /// Bumped whenever what a sample is changes (2: shifted positives; 3: shifted and turned other
-/// objects), so that weights cached
+/// objects; 4: turned far negatives off the centre too), so that weights cached
 /// from other samples (Reptile's meta-weights) are not reused.
-pub const LABELS_VERSION: u32 = 3;
+pub const LABELS_VERSION: u32 = 4;
 pub const POSITIVE_ROTATION: f32 = 5.0;
 /// With the plugin's 8 px map every position lies within 4 px of a cell on each axis; a
 /// network shifted by this much still answers there (4 px made training too slow to settle).
@@ -48,6 +48,11 @@ pub const ROTATION_MARGIN: f32 = 8.0;
 const NEAR_MISS: (f32, f32) = (8.0, 24.0);
 const PARTIAL: (f32, f32) = (40.0, 90.0);
 const TURNED: (f32, f32) = (8.0, 18.0);
+/// How far off the centre turned-far negatives lie: up to where partly-in-view ones begin.
+/// The rotation search shows the network every part of the target at every turn; centred
+/// only, the parts of a turned block near its centre were never negatives (a star turned 36
+/// degrees answered 0.97 on the notch between its two upper points, and was grasped there).
+const TURNED_FAR: (f32, f32) = (0.0, 40.0);
 /// How far off another object's centre its negatives may lie: within its own extent, short
 /// of where its demonstration frame shows other blocks (taught 8.5 cm, ~100 px, apart).
 const OTHER_SHIFT: f32 = 40.0;
@@ -233,33 +238,39 @@ impl<'a> Sampler<'a> {
             let (r, t) = (uniform(rng, (lo, hi)), uniform(rng, (0.0, std::f32::consts::TAU)));
             (centre.0 + r * t.cos(), centre.1 + r * t.sin())
         };
-        if self.symmetry.invariant && pick >= 0.75 {
+        if self.symmetry.invariant && pick >= 0.70 {
             // Turning tells nothing for this object: no rotation negatives, near misses instead.
             pick = 0.5;
         }
         loop {
-            let (kind, at, angle) = if pick < 0.40 {
+            let (kind, at, angle) = if pick < 0.35 {
                 let at = (
                     uniform(&mut rng, (0.0, self.target.width as f32 - 1.0)),
                     uniform(&mut rng, (0.0, self.target.height as f32 - 1.0)),
                 );
                 (Kind::Far, at, any_turn(&mut rng))
-            } else if pick < 0.60 {
+            } else if pick < 0.55 {
                 (
                     Kind::NearMiss,
                     offset(&mut rng, NEAR_MISS),
                     uniform(&mut rng, (-POSITIVE_ROTATION, POSITIVE_ROTATION)),
                 )
-            } else if pick < 0.75 {
+            } else if pick < 0.70 {
                 (Kind::Partial, offset(&mut rng, PARTIAL), any_turn(&mut rng))
-            } else if pick < 0.90 {
+            } else if pick < 0.85 {
                 let sign = if rng.random::<bool>() { 1.0 } else { -1.0 };
                 (Kind::Turned, centre, sign * uniform(&mut rng, TURNED))
             } else {
-                (Kind::TurnedFar, centre, any_turn(&mut rng))
+                (Kind::TurnedFar, offset(&mut rng, TURNED_FAR), any_turn(&mut rng))
             };
             let off = ((at.0 - centre.0).powi(2) + (at.1 - centre.1).powi(2)).sqrt();
-            if off >= POSITION_MARGIN || self.symmetry.distance(angle) >= ROTATION_MARGIN {
+            let turned = self.symmetry.distance(angle) >= ROTATION_MARGIN;
+            // Turned far stays turned wherever it lies; the others are negatives by either.
+            let negative = match kind {
+                Kind::TurnedFar => turned,
+                _ => off >= POSITION_MARGIN || turned,
+            };
+            if negative {
                 return spec(kind, 0, at, angle);
             }
             // Too close to a positive (a far sample near the centre, or a turn that is

@@ -59,14 +59,14 @@ fn negatives_keep_their_margins_and_cover_every_kind() {
     let n = 20_000.0;
     let share = |k: &str| kinds.get(k).copied().unwrap_or(0) as f64 / n;
     println!("{kinds:?}");
-    // The documented mix: 40% other objects, then 40/20/15/15/10 of the rest.
+    // The documented mix: 40% other objects, then 35/20/15/15/15 of the rest.
     for (k, want) in [
         ("Other", 0.40),
-        ("Far", 0.24),
+        ("Far", 0.21),
         ("NearMiss", 0.12),
         ("Partial", 0.09),
         ("Turned", 0.09),
-        ("TurnedFar", 0.06),
+        ("TurnedFar", 0.09),
     ] {
         assert!(
             (share(k) - want).abs() < 0.02,
@@ -81,6 +81,24 @@ fn negatives_keep_their_margins_and_cover_every_kind() {
         .filter(|s| s.kind == Kind::Turned)
         .collect();
     assert!(hard.iter().all(|h| (8.0..=18.0).contains(&h.angle.abs())));
+    // Turned far: turned past the margin wherever it lies, off the centre up to where
+    // partly-in-view begins (the parts of a turned block near its centre are negatives too).
+    let turned_far: Vec<Spec> = (1..8000)
+        .step_by(2)
+        .map(|i| s.spec(Stream::Train, i))
+        .filter(|s| s.kind == Kind::TurnedFar)
+        .collect();
+    assert!(
+        turned_far
+            .iter()
+            .all(|t| offset(t, centre) <= 40.0 + 1e-3 && sym.distance(t.angle) >= ROTATION_MARGIN)
+    );
+    let off_centre = turned_far.iter().filter(|t| offset(t, centre) > 20.0).count();
+    assert!(
+        off_centre * 3 > turned_far.len(),
+        "{off_centre} of {}",
+        turned_far.len()
+    );
     // Other objects: any part of them, turned any way, the look-alike most often.
     let other: Vec<Spec> = (1..8000)
         .step_by(2)
