@@ -13,6 +13,10 @@
 //! sighting (`track_radius_px`) and only the unrotated view and the rotations next to the last
 //! winner (`tracking_rotations`), since between two frames the target moves a few pixels and
 //! turns a few degrees. It goes back to the whole frame and every rotation when it loses it.
+//! A tracked target stays seen down to a lower score (`keep_floor`) than it takes to find it
+//! (`confidence_floor`): GraspNet's score on a block dips as the block turns between two
+//! candidates, and a whole search then may settle on something the network has never been
+//! shown (the cell's bin, far off) rather than the block it was moving towards.
 
 use serde::Deserialize;
 
@@ -25,6 +29,8 @@ pub struct ServoConfig {
     pub rotation_step_deg: f32,
     /// Below this score the target counts as not seen.
     pub confidence_floor: f32,
+    /// Below this score a tracked target counts as lost (at most `confidence_floor`).
+    pub keep_floor: f32,
     /// A rotated view must beat the unrotated one by this much to win.
     pub hysteresis: f32,
     /// Centred means the peak is this close to the image centre, pixels.
@@ -40,6 +46,7 @@ impl Default for ServoConfig {
             rotation_max_deg: 50.0,
             rotation_step_deg: 10.0,
             confidence_floor: 0.5,
+            keep_floor: 0.25,
             hysteresis: 0.02,
             tolerance_px: 6.0,
             track_radius_px: 24.0,
@@ -93,11 +100,20 @@ impl ServoConfig {
         r
     }
 
+    /// The settings for a step that tracks: seen down to the keep floor.
+    pub fn tracking(&self) -> Self {
+        Self {
+            confidence_floor: self.keep_floor.min(self.confidence_floor),
+            ..self.clone()
+        }
+    }
+
     pub fn check(&self) -> Result<(), String> {
         let finite = [
             self.rotation_max_deg,
             self.rotation_step_deg,
             self.confidence_floor,
+            self.keep_floor,
             self.hysteresis,
             self.tolerance_px,
             self.track_radius_px,
@@ -262,6 +278,22 @@ mod tests {
         );
         assert!(!d.seen && !d.aligned);
         assert_eq!((d.du, d.dv, d.yaw_deg), (0.0, 0.0, 0.0));
+    }
+
+    #[test]
+    fn a_tracked_target_is_kept_below_the_floor_that_finds_it() {
+        let cfg = ServoConfig::default();
+        let dipped = [c(0.0, 0.1, 300.0, 239.5), c(20.0, 0.4, 300.0, 239.5)];
+        assert!(!decide(&cfg, &dipped, 640, 480).seen, "not found at 0.4");
+        let kept = decide(&cfg.tracking(), &dipped, 640, 480);
+        assert!(kept.seen && kept.yaw_deg == 20.0, "kept at 0.4");
+        let gone = [c(0.0, 0.1, 300.0, 239.5), c(20.0, 0.2, 300.0, 239.5)];
+        assert!(!decide(&cfg.tracking(), &gone, 640, 480).seen);
+        let zero = ServoConfig {
+            confidence_floor: 0.0,
+            ..Default::default()
+        };
+        assert_eq!(zero.tracking().confidence_floor, 0.0, "never above the floor");
     }
 
     #[test]

@@ -9,7 +9,8 @@
 //! the rotations next to the last winner (`ServoConfig::tracking_rotations`): a few small
 //! windows instead of eleven whole frames. A step that loses the target searches
 //! the whole frame again, at once; so does one just after the whole search, to place the first
-//! window exactly. A whole search that saw nothing is followed by one over the rotations half
+//! window exactly. A window keeps the target down to `keep_floor`, below the floor that finds
+//! it (vision_servo). A whole search that saw nothing is followed by one over the rotations half
 //! a step off the candidates (then the candidates again, and so on): a block turned midway
 //! between two candidates is at the edge of what the network answers to from both. Same frames
 //! in the same order, same actions.
@@ -127,7 +128,7 @@ impl Grasp {
             let (map, rows, cols) = self.net.run(input, [1, 3, h, w])?;
             candidates.push(self.candidate(&map, rows, cols, centre, centre, deg));
         }
-        Ok(self.decide(planes, candidates))
+        Ok(outcome(decide(&self.servo, &candidates, w as u32, h as u32), candidates))
     }
 
     /// The tracking rotations of a window around the last sighting.
@@ -163,7 +164,8 @@ impl Grasp {
             let r = (reference, reference);
             candidates.push(self.candidate(&map, rows, cols, r, window.at, window.deg));
         }
-        Ok(self.decide(planes, candidates))
+        let (w, h) = (planes.width as u32, planes.height as u32);
+        Ok(outcome(decide(&self.servo.tracking(), &candidates, w, h), candidates))
     }
 
     /// The best cell of the map of a window turned `deg`, whose pixel `reference` lies on frame
@@ -192,15 +194,14 @@ impl Grasp {
         }
     }
 
-    fn decide(&self, planes: &Pixels, candidates: Vec<Candidate>) -> Outcome {
-        let (w, h) = (planes.width as u32, planes.height as u32);
-        let decision = decide(&self.servo, &candidates, w, h);
-        Outcome {
-            winner: decision.winner,
-            rotations: candidates.iter().map(|c| c.rotation_deg).collect(),
-            decision,
-            candidates,
-        }
+}
+
+fn outcome(decision: Decision, candidates: Vec<Candidate>) -> Outcome {
+    Outcome {
+        winner: decision.winner,
+        rotations: candidates.iter().map(|c| c.rotation_deg).collect(),
+        decision,
+        candidates,
     }
 }
 
