@@ -126,4 +126,11 @@ fn realtime_pick_uses_every_frame(ws: &Workspace) {
         s["frames_skipped_by_fast_steps"], 0,
         "frames went unused while the plugin kept up: {s}"
     );
+    // The trace a failed pick is diagnosed from: a row per step, in time, ending aligned.
+    let trace = s["trace"].as_array().expect("a step trace");
+    assert_eq!(trace.len() as u64, s["steps"].as_u64().unwrap());
+    let t: Vec<f64> = trace.iter().map(|r| r["t_s"].as_f64().unwrap()).collect();
+    assert!(t.windows(2).all(|w| w[0] <= w[1]), "{t:?}");
+    assert_eq!(trace.last().unwrap()["aligned"], true);
+    assert_eq!(trace[0]["tool"].as_array().unwrap().len(), 3);
 }

@@ -90,6 +90,18 @@ struct Summary {
     lookouts: usize,
     outcome: String,
     last_action: Option<ActionJson>,
+    /// Every step: when (cell time since the loop began), where the tool was, what the plugin
+    /// said. What a failed pick is diagnosed from, step by step.
+    trace: Vec<TraceStep>,
+}
+
+#[derive(Debug, Serialize)]
+struct TraceStep {
+    t_s: f64,
+    /// The tool: x, y (m) and yaw (degrees).
+    tool: [f64; 3],
+    #[serde(flatten)]
+    action: ActionJson,
 }
 
 #[derive(Debug, Serialize)]
@@ -291,6 +303,12 @@ fn run_loop(
         step_ms.push(t.elapsed().as_secs_f64() * 1e3);
         summary.steps += 1;
         summary.last_action = Some(ActionJson::from(&action));
+        let [x, y, _] = frame.meta.ee_pose.xyz();
+        summary.trace.push(TraceStep {
+            t_s: (frame.meta.stamp_ns - t0) as f64 * 1e-9,
+            tool: [x, y, frame.meta.ee_pose.yaw().to_degrees()],
+            action: ActionJson::from(&action),
+        });
         let now = match (action.seen, action.aligned) {
             (false, _) => "searching",
             (true, false) => "approaching",
