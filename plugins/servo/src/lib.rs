@@ -68,6 +68,14 @@ impl ServoConfig {
         self.fan(0.5)
     }
 
+    /// The candidates, then the half steps: where a plugin that has just lost a tracked
+    /// target looks for it around its last sighting.
+    pub fn every_rotation(&self) -> Vec<f32> {
+        let mut r = self.rotations();
+        r.extend(self.half_step_rotations().into_iter().skip(1));
+        r
+    }
+
     /// 0, then -a, +a for a = (k - `back`) steps, k = 1 .. as many steps as the range holds.
     fn fan(&self, back: f32) -> Vec<f32> {
         let mut r = vec![0.0];
@@ -243,6 +251,15 @@ mod tests {
             ..Default::default()
         };
         assert_eq!(fixed.half_step_rotations(), [0.0]);
+    }
+
+    #[test]
+    fn every_rotation_is_the_candidates_then_the_half_steps() {
+        let cfg = ServoConfig::default();
+        let r = cfg.every_rotation();
+        assert_eq!(r.len(), 21);
+        assert_eq!(r[..11], cfg.rotations()[..]);
+        assert_eq!(r[11..], cfg.half_step_rotations()[1..]);
     }
 
     #[test]

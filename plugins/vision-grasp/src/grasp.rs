@@ -7,7 +7,9 @@
 //! That whole search runs when the target is not being tracked. Once seen, a step scores only
 //! a window around the last sighting (its centre cell on it), turned by the unrotated view and
 //! the rotations next to the last winner (`ServoConfig::tracking_rotations`): a few small
-//! windows instead of eleven whole frames. A step that loses the target searches
+//! windows instead of eleven whole frames. A step that loses the target there looks at the
+//! same window at every candidate and half-step rotation (the block has not gone far in a
+//! frame; GraspNet answers a turn only within about 5 degrees), then searches
 //! the whole frame again, at once; so does one just after the whole search, to place the first
 //! window exactly. A window keeps the target down to `keep_floor`, below the floor that finds
 //! it (vision_servo). A whole search that saw nothing is followed by one over the rotations half
@@ -80,10 +82,14 @@ impl Grasp {
         let planes = Pixels::new(&self.net.meta, width, height, rgb)?;
         let tracking = self.servo.track_radius_px > 0.0;
         if let Some(last) = self.track.take() {
-            let o = self.around(&planes, last)?;
-            if o.decision.seen {
-                self.track = Some(o.candidates[o.winner]);
-                return Ok(o);
+            // Lost at the turns next to the last, the block is still where it was a frame
+            // ago: look there at every turn before looking everywhere.
+            for rotations in [self.near_turns(last.rotation_deg), self.every_turn()] {
+                let o = self.around(&planes, last, rotations)?;
+                if o.decision.seen {
+                    self.track = Some(o.candidates[o.winner]);
+                    return Ok(o);
+                }
             }
         }
         let whole = self.whole(&planes)?;
@@ -91,7 +97,8 @@ impl Grasp {
         if !(tracking && whole.decision.seen) {
             return Ok(whole);
         }
-        let refined = self.around(&planes, whole.candidates[whole.winner])?;
+        let best = whole.candidates[whole.winner];
+        let refined = self.around(&planes, best, self.near_turns(best.rotation_deg))?;
         if !refined.decision.seen {
             return Ok(whole);
         }
@@ -131,18 +138,34 @@ impl Grasp {
         Ok(outcome(decide(&self.servo, &candidates, w as u32, h as u32), candidates))
     }
 
-    /// The tracking rotations of a window around the last sighting.
-    fn around(&mut self, planes: &Pixels, last: Candidate) -> Result<Outcome, String> {
+    /// The tracking rotations next to a sighting turned `deg`.
+    fn near_turns(&self, deg: f32) -> Vec<f32> {
+        match self.rotations.len() > 1 {
+            true => self.servo.tracking_rotations(deg),
+            false => vec![0.0],
+        }
+    }
+
+    /// Every candidate rotation and every half step between them, the unrotated view first.
+    fn every_turn(&self) -> Vec<f32> {
+        match self.rotations.len() > 1 {
+            true => self.servo.every_rotation(),
+            false => vec![0.0],
+        }
+    }
+
+    /// A window around the last sighting, turned by each of `rotations` (0 first).
+    fn around(
+        &mut self,
+        planes: &Pixels,
+        last: Candidate,
+        rotations: Vec<f32>,
+    ) -> Result<Outcome, String> {
         let m = &self.net.meta;
         let cells = (self.servo.track_radius_px / m.stride).ceil().max(1.0);
         let side = m.crop_size + 2 * (cells * m.stride) as usize;
         // The window's pixel under its centre cell goes on the last sighting.
         let reference = m.offset + cells * m.stride;
-        let rotations = if self.rotations.len() > 1 {
-            self.servo.tracking_rotations(last.rotation_deg)
-        } else {
-            vec![0.0]
-        };
         let windows: Vec<Window> = rotations
             .iter()
             .map(|&deg| Window {
