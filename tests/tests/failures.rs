@@ -273,4 +273,25 @@ fn a_plugin_that_fails_mid_servo_stops_the_arm_and_fails_the_step() {
         moved[0].abs() < 0.003 && (moved[1] + 0.05).abs() < 0.003 && moved[2].abs() < 0.003,
         "the last look-out is 5 cm in -y of the start: moved {moved:?}"
     );
+
+    // A plugin that always asks for a further turn the same way: past 95 degrees from home
+    // the wrist turns half a revolution instead of running joint 7 into its limit, and the
+    // step fails at its timeout with the tool inside the wrist's range.
+    let program = ws.program(
+        "servo-turn",
+        "  - {call: servo, with: {object: teal_pentagon, plugin: template-match, config: turn, timeout_s: 10}}\n",
+    );
+    let done = run(cellhost_run(&program, &sim, &["--plugins", &plugins]));
+    assert_eq!(done.status.code(), Some(3), "{}", done.log);
+    assert!(
+        done.log.contains("the wrist turns half a revolution")
+            && done.log.contains("not aligned within 10 s"),
+        "{}",
+        done.log
+    );
+    let yaw = sim.client().state(e2e::T).unwrap().ee_pose.yaw().to_degrees();
+    assert!(
+        yaw.abs() < 96.0,
+        "the tool is past the wrist's reach: yaw {yaw:.1}"
+    );
 }

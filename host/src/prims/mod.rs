@@ -6,6 +6,7 @@ mod servo;
 mod sim;
 mod teach;
 mod train;
+mod wrist;
 
 use crate::ctx::{Ctx, T};
 use crate::value::{Args, Value, record};

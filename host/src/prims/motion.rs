@@ -3,7 +3,7 @@
 use crate::ctx::{Ctx, T};
 use crate::value::{Args, Value, record};
 use cell_protocol::{GripperAction, Pose};
-use std::f64::consts::{FRAC_PI_2, PI};
+use std::f64::consts::FRAC_PI_2;
 
 fn go(ctx: &Ctx, pose: Pose, speed: Option<f64>) -> anyhow::Result<()> {
     let done = ctx.cell.move_to(pose, speed, T)?;
@@ -44,7 +44,7 @@ pub fn descend(ctx: &mut Ctx, args: &Args) -> anyhow::Result<Option<Value>> {
     let [x, y, z0] = p.xyz();
     let mut yaw = p.yaw();
     if yaw.abs() > FRAC_PI_2 {
-        yaw -= PI.copysign(yaw);
+        yaw = super::wrist::half_turned(yaw);
         ctx.report.log(format!(
             "  the gripper turns half a revolution first (to {:.1} deg), to keep the wrist in its range",
             yaw.to_degrees()

@@ -88,6 +88,8 @@ struct Summary {
     swaps: u64,
     /// Look-outs the camera moved to before it first saw the target.
     lookouts: usize,
+    /// Half revolutions of the wrist to keep it in its range (super::wrist).
+    half_turns: usize,
     outcome: String,
     last_action: Option<ActionJson>,
     /// Every step: when (cell time since the loop began), where the tool was, what the plugin
@@ -100,6 +102,8 @@ struct TraceStep {
     t_s: f64,
     /// The tool: x, y (m) and yaw (degrees).
     tool: [f64; 3],
+    /// The plugin was shown the frame turned half a revolution (its du, dv are of that).
+    half_turned: bool,
     #[serde(flatten)]
     action: ActionJson,
 }
@@ -124,6 +128,18 @@ impl From<&Action> for ActionJson {
             aligned: a.aligned,
             score: a.score,
         }
+    }
+}
+
+/// The frame as the plugin is shown it: turned half a revolution after the wrist has turned
+/// half a revolution (super::wrist).
+fn shown(f: &Frame, half_turned: bool) -> Frame {
+    Frame {
+        meta: f.meta.clone(),
+        rgb: match half_turned {
+            true => super::wrist::turned_frame(&f.rgb),
+            false => f.rgb.clone(),
+        },
     }
 }
 
@@ -280,6 +296,7 @@ fn run_loop(
     let mut lookouts = LOOKOUTS_M.iter();
     let mut step_ms = vec![];
     let (mut aligned, mut unseen, mut ever_seen) = (0, 0, false);
+    let mut half_turned = false;
     let mut phase = "";
     loop {
         ctx.cell.check()?;
@@ -295,7 +312,8 @@ fn run_loop(
             )),
             None => {}
         }
-        let pf = plugin_frame(&frame);
+        let seen_frame = shown(&frame, half_turned);
+        let pf = plugin_frame(&seen_frame);
         let t = Instant::now();
         let action = hot
             .step(&pf)
@@ -307,6 +325,7 @@ fn run_loop(
         summary.trace.push(TraceStep {
             t_s: (frame.meta.stamp_ns - t0) as f64 * 1e-9,
             tool: [x, y, frame.meta.ee_pose.yaw().to_degrees()],
+            half_turned,
             action: ActionJson::from(&action),
         });
         let now = match (action.seen, action.aligned) {
@@ -319,7 +338,7 @@ fn run_loop(
             phases.push(Phase {
                 step: summary.steps,
                 name: phase,
-                frame: frame.clone(),
+                frame: seen_frame,
                 action: action.clone(),
             });
         }
@@ -368,8 +387,26 @@ fn run_loop(
                 action.yaw_deg
             );
         }
+        let yaw = frame.meta.ee_pose.yaw();
+        if action.seen && super::wrist::needs_half_turn(yaw, action.yaw_deg) {
+            ctx.halt();
+            let to = Pose::top_down(frame.meta.ee_pose.xyz(), super::wrist::half_turned(yaw));
+            ctx.report.log(format!(
+                "  the wrist turns half a revolution (to {}) to stay in its range; the plugin is shown the frames turned back",
+                Value::Pose(to)
+            ));
+            look_from(ctx, to, patience_before)?;
+            half_turned = !half_turned;
+            summary.half_turns += 1;
+            frame = fresh_frame(ctx)?;
+            continue;
+        }
+        let mut control = action.clone();
+        if half_turned {
+            (control.du, control.dv) = (-action.du, -action.dv);
+        }
         ctx.cell
-            .twist(&control_twist(&action, &frame.meta.ee_pose, &ctx.config))?;
+            .twist(&control_twist(&control, &frame.meta.ee_pose, &ctx.config))?;
         // Fast: the plugin left half the frame period for the host's own work, the camera's
         // jitter and whatever else runs on the machine.
         let (seq, fast) = (frame.meta.seq, step_ms[step_ms.len() - 1] <= frame_ms / 2.0);

@@ -1,7 +1,9 @@
 //! Implements the vision-plugin world correctly, then misbehaves in `step` as configure's
 //! `config` asks: `trap`, `loop` (never returns), `bomb` (allocates without end), `nan`
 //! (answers NaN), `error` (returns an error), `read` (tries to open a host file),
-//! `configure-loop` (never returns from configure); anything else: a well-formed action.
+//! `configure-loop` (never returns from configure), `turn` (centred, but turned 20 degrees
+//! the negative way, every step: the servo turns the tool without end); anything else: a
+//! well-formed action.
 //! The `model` bytes are echoed back as the score's tenths, so a test can tell versions apart;
 //! `count` also answers, as `du`, how many steps this instance has taken, this one included.
 
@@ -67,6 +69,12 @@ impl Guest for Plugin {
             }
             "nan" => Ok(Action {
                 du: f32::NAN,
+                ..action(score)
+            }),
+            "turn" => Ok(Action {
+                du: 0.0,
+                dv: 0.0,
+                yaw_deg: -20.0,
                 ..action(score)
             }),
             "error" => Err("misbehave: asked to fail".into()),
