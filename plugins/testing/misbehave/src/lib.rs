@@ -75,7 +75,8 @@ impl Guest for Plugin {
                 du: 0.0,
                 dv: 0.0,
                 yaw_deg: -20.0,
-                ..action(score)
+                // The score echo would be out of range with an image for a model.
+                ..action(0.9)
             }),
             "error" => Err("misbehave: asked to fail".into()),
             "read" => match std::fs::read("/etc/hostname") {
