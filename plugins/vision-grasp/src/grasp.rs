@@ -135,7 +135,10 @@ impl Grasp {
             let (map, rows, cols) = self.net.run(input, [1, 3, h, w])?;
             candidates.push(self.candidate(&map, rows, cols, centre, centre, deg));
         }
-        Ok(outcome(decide(&self.servo, &candidates, w as u32, h as u32), candidates))
+        Ok(outcome(
+            decide(&self.servo, &candidates, w as u32, h as u32),
+            candidates,
+        ))
     }
 
     /// The tracking rotations next to a sighting turned `deg`.
@@ -155,12 +158,7 @@ impl Grasp {
     }
 
     /// A window around the last sighting, turned by each of `rotations` (0 first).
-    fn around(
-        &mut self,
-        planes: &Pixels,
-        last: Candidate,
-        rotations: Vec<f32>,
-    ) -> Result<Outcome, String> {
+    fn around(&mut self, planes: &Pixels, last: Candidate, rotations: Vec<f32>) -> Result<Outcome, String> {
         let m = &self.net.meta;
         let cells = (self.servo.track_radius_px / m.stride).ceil().max(1.0);
         let side = m.crop_size + 2 * (cells * m.stride) as usize;
@@ -188,7 +186,10 @@ impl Grasp {
             candidates.push(self.candidate(&map, rows, cols, r, window.at, window.deg));
         }
         let (w, h) = (planes.width as u32, planes.height as u32);
-        Ok(outcome(decide(&self.servo.tracking(), &candidates, w, h), candidates))
+        Ok(outcome(
+            decide(&self.servo.tracking(), &candidates, w, h),
+            candidates,
+        ))
     }
 
     /// The best cell of the map of a window turned `deg`, whose pixel `reference` lies on frame
@@ -216,7 +217,6 @@ impl Grasp {
             v: anchor.1 - s * dx + c * dy,
         }
     }
-
 }
 
 fn outcome(decision: Decision, candidates: Vec<Candidate>) -> Outcome {
