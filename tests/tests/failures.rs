@@ -222,23 +222,28 @@ fn a_plugin_that_fails_mid_servo_stops_the_arm_and_fails_the_step() {
     let misbehave = root().join("target/wasm32-wasip2/release/misbehave.wasm");
     std::fs::copy(&misbehave, plugins.join("template_match.wasm")).expect("misbehave.wasm is built");
     let plugins = plugins.display().to_string();
+    // A servo step with the plugin misbehaving as `mode` asks (`more`: further settings of the
+    // step): the step fails. Its log.
+    let failed_servo = |mode: &str, more: &str| {
+        let program = ws.program(
+            &format!("servo-{mode}"),
+            &format!("  - {{call: servo, with: {{object: teal_pentagon, plugin: template-match, config: {mode}{more}}}}}\n"),
+        );
+        let done = run(cellhost_run(&program, &sim, &["--plugins", &plugins]));
+        assert_eq!(done.status.code(), Some(3), "{mode}:\n{}", done.log);
+        done.log
+    };
     for (mode, reason) in [
         ("trap", "trapped"),
         ("nan", "invalid answer"),
         ("bomb", "memory limit"),
     ] {
-        let program = ws.program(
-            &format!("servo-{mode}"),
-            &format!("  - {{call: servo, with: {{object: teal_pentagon, plugin: template-match, config: {mode}}}}}\n"),
-        );
-        let done = run(cellhost_run(&program, &sim, &["--plugins", &plugins]));
-        assert_eq!(done.status.code(), Some(3), "{mode}:\n{}", done.log);
+        let log = failed_servo(mode, "");
         assert!(
-            done.log.contains("the plugin failed, arm stopped")
-                && done.log.contains("template_match")
-                && done.log.to_lowercase().contains(reason),
-            "{mode}: the log does not name the plugin and `{reason}`:\n{}",
-            done.log
+            log.contains("the plugin failed, arm stopped")
+                && log.contains("template_match")
+                && log.to_lowercase().contains(reason),
+            "{mode}: the log does not name the plugin and `{reason}`:\n{log}"
         );
         let s = sim.client().state(e2e::T).unwrap();
         assert_eq!(s.mode, ArmMode::Idle, "{mode}: the arm is not stopped: {s:?}");
@@ -247,23 +252,11 @@ fn a_plugin_that_fails_mid_servo_stops_the_arm_and_fails_the_step() {
     // A plugin that never sees the target: the servo looks from four look-outs 5 cm around
     // where it started, then fails the step, the arm still at the last look-out.
     let before = sim.client().state(e2e::T).unwrap().ee_pose.xyz();
-    let program = ws.program(
-        "servo-blind",
-        "  - {call: servo, with: {object: teal_pentagon, plugin: template-match, config: read}}\n",
-    );
-    let done = run(cellhost_run(&program, &sim, &["--plugins", &plugins]));
-    assert_eq!(done.status.code(), Some(3), "{}", done.log);
-    assert_eq!(
-        done.log.matches("not seen yet: looking from").count(),
-        4,
-        "{}",
-        done.log
-    );
+    let log = failed_servo("read", "");
+    assert_eq!(log.matches("not seen yet: looking from").count(), 4, "{log}");
     assert!(
-        done.log
-            .contains("not seen from where the servo started nor from the 4 look-outs 5 cm around it"),
-        "{}",
-        done.log
+        log.contains("not seen from where the servo started nor from the 4 look-outs 5 cm around it"),
+        "{log}"
     );
     let s = sim.client().state(e2e::T).unwrap();
     assert_eq!(s.mode, ArmMode::Idle, "the arm is not stopped: {s:?}");
@@ -277,17 +270,10 @@ fn a_plugin_that_fails_mid_servo_stops_the_arm_and_fails_the_step() {
     // A plugin that always asks for a further turn the same way: past 95 degrees from home
     // the wrist turns half a revolution instead of running joint 7 into its limit, and the
     // step fails at its timeout with the tool inside the wrist's range.
-    let program = ws.program(
-        "servo-turn",
-        "  - {call: servo, with: {object: teal_pentagon, plugin: template-match, config: turn, timeout_s: 10}}\n",
-    );
-    let done = run(cellhost_run(&program, &sim, &["--plugins", &plugins]));
-    assert_eq!(done.status.code(), Some(3), "{}", done.log);
+    let log = failed_servo("turn", ", timeout_s: 10");
     assert!(
-        done.log.contains("the wrist turns half a revolution")
-            && done.log.contains("not aligned within 10 s"),
-        "{}",
-        done.log
+        log.contains("the wrist turns half a revolution") && log.contains("not aligned within 10 s"),
+        "{log}"
     );
     let yaw = sim.client().state(e2e::T).unwrap().ee_pose.yaw().to_degrees();
     assert!(
