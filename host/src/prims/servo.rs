@@ -133,21 +133,14 @@ impl From<&Action> for ActionJson {
 
 /// The frame as the plugin is shown it: turned half a revolution after the wrist has turned
 /// half a revolution (super::wrist).
-fn shown(f: &Frame, half_turned: bool) -> Frame {
-    Frame {
-        meta: f.meta.clone(),
+fn plugin_frame(f: &Frame, half_turned: bool) -> plugin_runtime::Frame {
+    plugin_runtime::Frame {
+        width: f.meta.width,
+        height: f.meta.height,
         rgb: match half_turned {
             true => super::wrist::turned_frame(&f.rgb),
             false => f.rgb.clone(),
         },
-    }
-}
-
-fn plugin_frame(f: &Frame) -> plugin_runtime::Frame {
-    plugin_runtime::Frame {
-        width: f.meta.width,
-        height: f.meta.height,
-        rgb: f.rgb.clone(),
         stamp_ns: f.meta.stamp_ns,
     }
 }
@@ -312,8 +305,7 @@ fn run_loop(
             )),
             None => {}
         }
-        let seen_frame = shown(&frame, half_turned);
-        let pf = plugin_frame(&seen_frame);
+        let pf = plugin_frame(&frame, half_turned);
         let t = Instant::now();
         let action = hot
             .step(&pf)
@@ -338,7 +330,11 @@ fn run_loop(
             phases.push(Phase {
                 step: summary.steps,
                 name: phase,
-                frame: seen_frame,
+                // As the plugin saw it, for its map in the overlay.
+                frame: Frame {
+                    meta: frame.meta.clone(),
+                    rgb: pf.rgb.clone(),
+                },
                 action: action.clone(),
             });
         }
@@ -472,7 +468,7 @@ fn overlays(ctx: &Ctx, hot: &mut HotPlugin, phases: Vec<Phase>) {
         action,
     } in phases
     {
-        let map = match hot.plugin().activation(&plugin_frame(&frame)) {
+        let map = match hot.plugin().activation(&plugin_frame(&frame, false)) {
             Ok(m) => m,
             Err(e) => {
                 ctx.report.log(format!("  (no overlay for step {step}: {e})"));
