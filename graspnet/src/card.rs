@@ -2,7 +2,7 @@
 //! and how good it is. The card is written last, so a card means a complete model.
 
 use crate::atomic;
-use crate::train::CurvePoint;
+use crate::train::{CurvePoint, Mining};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -25,6 +25,11 @@ pub struct ModelCard {
     /// Orientations (degrees) at which the object looks as demonstrated.
     pub symmetry_deg: Vec<f32>,
     pub rotation_invariant: bool,
+    /// Hard negatives mined while training (docs/graspnet.md): at which iterations, how many
+    /// places of the target's frame the network answered wrongly, the highest score. Empty
+    /// when training did not mine.
+    #[serde(default)]
+    pub hard_negatives: Vec<Mining>,
     /// Reptile: whether the meta-learned weights came from the cache.
     pub meta_cached: Option<bool>,
     /// SHA-256 of the target demonstration, then of each other one used (sorted).

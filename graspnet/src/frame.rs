@@ -82,6 +82,42 @@ pub fn crop_into(frame: &Frame, cu: f32, cv: f32, angle_deg: f32, out: &mut [f32
 }
 
 impl Frame {
+    /// The whole frame turned `angle_deg` about its centre, as `crop_into` turns a crop: pixel
+    /// (x, y) samples `centre + R(angle) * ((x, y) - centre)`. Map cell (i, j) of the turned
+    /// frame sees what the crop at that cell's frame point, turned `angle_deg`, sees.
+    pub fn turned(&self, angle_deg: f32) -> Frame {
+        let (s, c) = angle_deg.to_radians().sin_cos();
+        let (cu, cv) = self.centre();
+        let n = self.width * self.height;
+        let mut data = vec![0.0; 3 * n];
+        let mut pixel = [0.0; 3];
+        for y in 0..self.height {
+            let dy = y as f32 - cv;
+            for x in 0..self.width {
+                let dx = x as f32 - cu;
+                self.bilinear(cu + c * dx + s * dy, cv - s * dx + c * dy, &mut pixel);
+                for (ch, p) in pixel.iter().enumerate() {
+                    data[ch * n + y * self.width + x] = *p;
+                }
+            }
+        }
+        Frame {
+            width: self.width,
+            height: self.height,
+            data,
+        }
+    }
+
+    /// Where point `(x, y)` of `self.turned(angle_deg)` lies in this frame.
+    pub fn point_of_turned(&self, angle_deg: f32, (x, y): (f32, f32)) -> (f32, f32) {
+        let (s, c) = angle_deg.to_radians().sin_cos();
+        let (cu, cv) = self.centre();
+        let (dx, dy) = (x - cu, y - cv);
+        (cu + c * dx + s * dy, cv - s * dx + c * dy)
+    }
+}
+
+impl Frame {
     /// The frame at `(u, v)`, bilinear, mirrored outside.
     #[inline]
     pub fn bilinear(&self, u: f32, v: f32, out: &mut [f32; 3]) {
@@ -151,6 +187,25 @@ mod tests {
         let k = CROP_CENTRE as usize * CROP + CROP_CENTRE as usize + 1;
         assert!((out[CROP * CROP + k] - 74.0 / 150.0).abs() < 1e-5);
         assert!((out[k] - 100.0 / 200.0).abs() < 1e-5);
+    }
+
+    #[test]
+    fn a_turned_frame_is_what_turned_crops_see() {
+        let f = gradient_frame();
+        let t = f.turned(30.0);
+        let mut crop = vec![0.0; 3 * CROP * CROP];
+        // the crop at the frame point of turned pixel (x, y), turned 30 degrees, has that
+        // pixel at its centre
+        let (x, y) = (9usize, 5usize);
+        let (u, v) = f.point_of_turned(30.0, (x as f32, y as f32));
+        crop_into(&f, u, v, 30.0, &mut crop);
+        let c = CROP_CENTRE as usize;
+        let n = f.width * f.height;
+        for ch in 0..3 {
+            let a = crop[ch * CROP * CROP + c * CROP + c];
+            let b = t.data[ch * n + y * f.width + x];
+            assert!((a - b).abs() < 1e-5, "channel {ch}: {a} vs {b}");
+        }
     }
 
     #[test]

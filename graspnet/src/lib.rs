@@ -2,7 +2,8 @@
 //!
 //! - [`demo`]: demonstrations on disk (`demo.yaml` + `frame.png`)
 //! - [`frame`]: frames and rotated crops; [`relight`]: the frame with its light turned;
-//!   [`sampler`]: the training and test samples; [`sheet`]: a contact sheet of them
+//!   [`sampler`]: the training and test samples; [`hard`]: hard negatives mined while training;
+//!   [`sheet`]: a contact sheet of them
 //! - [`symmetry`]: rotations under which the object looks the same
 //! - [`model`]: the network; [`train`], [`reptile`]: the recipes
 //! - [`export`]: ONNX with metadata, checked against tract; [`card`]: the model card
@@ -12,6 +13,7 @@
 pub mod atomic;
 pub mod demo;
 pub mod frame;
+pub mod hard;
 pub mod likeness;
 pub mod model;
 pub mod recipe;

@@ -148,6 +148,10 @@ enum Command {
         /// Also train on samples with the light turned about the object (docs/graspnet.md).
         #[arg(long)]
         relight: bool,
+        /// Train without mining hard negatives on the target's frame, as the paper does
+        /// (docs/graspnet.md).
+        #[arg(long)]
+        no_hard_negatives: bool,
         /// Where <object>.onnx and <object>.yaml go.
         #[arg(long, default_value = "models")]
         out: PathBuf,
@@ -250,7 +254,9 @@ fn main() -> anyhow::Result<()> {
                     step_bar.set_position(iteration as u64);
                     step_bar.set_message(format!("loss {loss:.3}"));
                 }
-                graspnet::eval::EvalProgress::Job(JobProgress::Train(Progress::Validated { .. })) => {}
+                graspnet::eval::EvalProgress::Job(JobProgress::Train(
+                    Progress::Validated { .. } | Progress::Mined(_),
+                )) => {}
             })?;
             runs_bar.finish();
             step_bar.finish_and_clear();
@@ -411,6 +417,7 @@ fn main() -> anyhow::Result<()> {
             iterations,
             no_symmetry,
             relight,
+            no_hard_negatives,
             out,
             no_test,
         } => {
@@ -420,6 +427,7 @@ fn main() -> anyhow::Result<()> {
             job.iterations = iterations;
             job.symmetry_aware = !no_symmetry;
             job.relight = relight;
+            job.hard_negatives = !no_hard_negatives;
             job.cache_dir = Some(out.join("cache"));
             let stop = interrupt_flag()?;
             let mut bars = graspnet::progress::Bars::new(job.meta.outer_iterations);

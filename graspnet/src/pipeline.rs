@@ -109,6 +109,7 @@ pub fn train_and_export(
         curve: outcome.curve.clone(),
         symmetry_deg: outcome.symmetry.angles.clone(),
         rotation_invariant: outcome.symmetry.invariant,
+        hard_negatives: outcome.mined.clone(),
         meta_cached: outcome.meta_cached,
         data_fingerprint: prints,
         export_check_max_diff: diff,

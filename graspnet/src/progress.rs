@@ -50,6 +50,10 @@ impl Bars {
                     .set_message(format!("loss {:.3} val {:.3}", self.loss, self.accuracy));
             }
             JobProgress::Train(Progress::Validated { accuracy, .. }) => self.accuracy = accuracy,
+            JobProgress::Train(Progress::Mined(m)) => self.train.println(format!(
+                "   hard negatives at iteration {}: {} places, the highest {:.2}",
+                m.iteration, m.places, m.top
+            )),
         }
     }
 

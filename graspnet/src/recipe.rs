@@ -12,7 +12,7 @@ use crate::model::GraspNet;
 use crate::reptile::{self, ReptileOptions};
 use crate::sampler::{Sampler, Scheme};
 use crate::symmetry::{self, Symmetry};
-use crate::train::{CurvePoint, Progress, TrainOptions, train};
+use crate::train::{CurvePoint, Mining, Progress, TrainOptions, train};
 use anyhow::bail;
 use burn::prelude::*;
 use std::path::PathBuf;
@@ -48,6 +48,10 @@ pub struct Job {
     /// Training samples near the target drawn with the light turned too (crate::relight;
     /// beyond the paper; off by default). Reptile's meta-training never draws them.
     pub relight: bool,
+    /// Mine hard negatives on the target's frame while training (crate::hard; beyond the
+    /// paper; on by default: it took the orange cross from 14 to 39 right first answers of 40
+    /// held-out scenes, docs/graspnet.md).
+    pub hard_negatives: bool,
     pub meta: ReptileOptions,
     /// Where Reptile's meta-learned weights are cached.
     pub cache_dir: Option<PathBuf>,
@@ -61,6 +65,7 @@ impl Job {
             iterations: None,
             symmetry_aware: true,
             relight: false,
+            hard_negatives: true,
             meta: ReptileOptions::paper(),
             cache_dir: None,
         }
@@ -70,6 +75,8 @@ impl Job {
 pub struct Outcome {
     pub model: GraspNet,
     pub curve: Vec<CurvePoint>,
+    /// The minings of hard negatives (none unless `Job::hard_negatives`).
+    pub mined: Vec<Mining>,
     pub validation_accuracy: f64,
     pub symmetry: Symmetry,
     pub iterations: usize,
@@ -84,6 +91,10 @@ pub enum JobProgress {
     Meta(reptile::MetaProgress),
     Train(Progress),
 }
+
+/// How often training mines hard negatives: three times in the 512 iterations of single and
+/// multi, once in Reptile's 200.
+pub const HARD_EVERY: usize = 128;
 
 pub fn symmetry_of(demo: &Demo, aware: bool) -> Symmetry {
     if aware {
@@ -158,6 +169,9 @@ pub fn run(
     if let Some(n) = job.iterations {
         opts.iterations = n;
     }
+    if job.hard_negatives {
+        opts.mine_every = Some(HARD_EVERY);
+    }
     let trained = train(device, model, &sampler, &validation, &opts, stop, &mut |p| {
         observe(JobProgress::Train(p))
     })?;
@@ -165,6 +179,7 @@ pub fn run(
         validation_accuracy: trained.curve.last().map_or(f64::NAN, |c| c.accuracy),
         model: trained.model,
         curve: trained.curve,
+        mined: trained.mined,
         symmetry,
         iterations: opts.iterations,
         wall_s: start.elapsed().as_secs_f64(),

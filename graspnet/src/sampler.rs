@@ -16,6 +16,10 @@
 //!   their positives), any part of them within `OTHER_SHIFT` px of their centre, turned any
 //!   way, look-alikes (by colour, crate::likeness) drawn more often (beyond the paper: the
 //!   rotation search shows the network every object at every turn).
+//! - hard negatives (beyond the paper; `set_hard`, crate::hard): once training has mined where
+//!   the part-trained network answers "target" on its own frame against these labels,
+//!   `HARD_SHARE` of the target's training negatives are drawn around those places (within
+//!   `HARD_JITTER` px and degrees), still subject to the margins above;
 //! - every sample: brightness and contrast factors uniform in [0.5, 1.5];
 //! - with `with_relight` (an option, off by default: it did not pay on held-out scenes,
 //!   docs/graspnet.md), training samples of the target near its centre (positives, near
@@ -34,6 +38,7 @@ use crate::symmetry::Symmetry;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
+use std::sync::{Arc, RwLock};
 
 /// Bumped whenever what a sample is changes (2: shifted positives; 3: shifted and turned other
 /// objects; 4: turned far negatives off the centre too), so that weights cached
@@ -62,8 +67,15 @@ const OTHER_SHARE: f32 = 0.4;
 /// how far it turns: the rotation search's +-50 degrees and a little more.
 pub const RELIT_SHARE: f32 = 0.5;
 pub const LIGHT_TURN: f32 = 60.0;
+/// The share of the target's training negatives drawn near mined hard negatives, once there
+/// are any, and how far around them (px on each axis, and degrees).
+pub const HARD_SHARE: f32 = 0.3;
+pub const HARD_JITTER: f32 = 4.0;
 pub const BRIGHTNESS: (f32, f32) = (0.5, 1.5);
 pub const CONTRAST: (f32, f32) = (0.5, 1.5);
+
+/// Where a crop is cut: its centre in the frame (px) and its turn (degrees).
+pub type Place = ((f32, f32), f32);
 
 /// Which streams of samples there are: training, validation and test never share samples.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -91,6 +103,8 @@ pub enum Kind {
     TurnedFar,
     /// Another object's positive.
     Other,
+    /// Near a place where the part-trained network answered wrongly (crate::hard).
+    Hard,
 }
 
 /// What a sample is, before it is rendered.
@@ -122,6 +136,9 @@ pub struct Sampler<'a> {
     seed: u64,
     /// Cumulative draw weights of `others` (look-alikes more often; crate::likeness).
     others_cdf: Vec<f32>,
+    /// Mined hard negatives of the target's frame: (centre, angle). Set between training
+    /// phases, never while batches are drawn, so samples stay a function of (seed, index).
+    hard: RwLock<Arc<[Place]>>,
 }
 
 fn uniform(rng: &mut ChaCha8Rng, (lo, hi): (f32, f32)) -> f32 {
@@ -152,7 +169,33 @@ impl<'a> Sampler<'a> {
             scheme,
             seed,
             others_cdf,
+            hard: RwLock::new(Arc::from([])),
         }
+    }
+
+    /// From now on, training negatives are drawn around these places too (crate::hard).
+    pub fn set_hard(&self, places: Vec<Place>) {
+        *self.hard.write().expect("not poisoned") = Arc::from(places);
+    }
+
+    /// Whether a crop of the target's frame at `at` turned `angle` is a negative by the
+    /// margins: far enough off the centre, or turned far enough from every orientation that
+    /// looks as demonstrated.
+    pub fn is_negative(&self, at: (f32, f32), angle: f32) -> bool {
+        let centre = self.target.centre();
+        let off = ((at.0 - centre.0).powi(2) + (at.1 - centre.1).powi(2)).sqrt();
+        off >= POSITION_MARGIN || self.symmetry.distance(angle) >= ROTATION_MARGIN
+    }
+
+    /// As `is_negative`, with both margins widened by `slack`.
+    pub fn is_clearly_negative(&self, at: (f32, f32), angle: f32, slack: f32) -> bool {
+        let centre = self.target.centre();
+        let off = ((at.0 - centre.0).powi(2) + (at.1 - centre.1).powi(2)).sqrt();
+        off >= POSITION_MARGIN + slack || self.symmetry.distance(angle) >= ROTATION_MARGIN + slack
+    }
+
+    pub fn target(&self) -> &Frame {
+        self.target
     }
 
     /// Training samples near the target with the light turned too (none where the target's
@@ -232,6 +275,26 @@ impl<'a> Sampler<'a> {
                 return spec(Kind::Other, k + 1, at, uniform(&mut rng, (-180.0, 180.0)));
             }
             pick = (pick - OTHER_SHARE) / (1.0 - OTHER_SHARE);
+        }
+        let hard = match stream {
+            Stream::Train => self.hard.read().expect("not poisoned").clone(),
+            _ => Arc::from([]),
+        };
+        if !hard.is_empty() {
+            // Decided by the same draw as the kind, so that without hard negatives the samples
+            // are as they were.
+            if pick < HARD_SHARE {
+                let (c, a) = hard[rng.random_range(0..hard.len())];
+                let j = (-HARD_JITTER, HARD_JITTER);
+                loop {
+                    let at = (c.0 + uniform(&mut rng, j), c.1 + uniform(&mut rng, j));
+                    let angle = crate::symmetry::wrap(a + uniform(&mut rng, j));
+                    if self.is_negative(at, angle) {
+                        return spec(Kind::Hard, 0, at, angle);
+                    }
+                }
+            }
+            pick = (pick - HARD_SHARE) / (1.0 - HARD_SHARE);
         }
         let any_turn = |rng: &mut ChaCha8Rng| uniform(rng, (-180.0, 180.0));
         let offset = |rng: &mut ChaCha8Rng, (lo, hi): (f32, f32)| {

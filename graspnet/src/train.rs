@@ -17,6 +17,9 @@ pub struct TrainOptions {
     pub beta1: f32,
     /// Measure validation accuracy every this many iterations (and at the end).
     pub validate_every: usize,
+    /// Mine hard negatives on the target's frame every this many iterations (crate::hard;
+    /// beyond the paper), and draw training negatives around them from then on.
+    pub mine_every: Option<usize>,
 }
 
 impl TrainOptions {
@@ -28,6 +31,7 @@ impl TrainOptions {
             lr: 1e-3,
             beta1: 0.9,
             validate_every: 32,
+            mine_every: None,
         }
     }
 }
@@ -38,11 +42,28 @@ pub struct CurvePoint {
     pub accuracy: f64,
 }
 
+/// One mining of hard negatives (crate::hard): when, how many places, the highest score.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Mining {
+    pub iteration: usize,
+    pub places: usize,
+    pub top: f32,
+}
+
 /// What happens while training, for progress bars.
 #[derive(Debug, Clone, Copy)]
 pub enum Progress {
-    Step { iteration: usize, of: usize, loss: f32 },
-    Validated { iteration: usize, accuracy: f64 },
+    Step {
+        iteration: usize,
+        of: usize,
+        loss: f32,
+    },
+    Validated {
+        iteration: usize,
+        accuracy: f64,
+    },
+    /// Hard negatives mined.
+    Mined(Mining),
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -56,6 +77,7 @@ pub enum TrainError {
 pub struct Trained {
     pub model: GraspNet,
     pub curve: Vec<CurvePoint>,
+    pub mined: Vec<Mining>,
     pub final_loss: f32,
 }
 
@@ -118,57 +140,88 @@ pub fn train(
         accuracy: accuracy(&model, validation, Stream::Validation, 400, device),
     }];
     let mut final_loss = f32::NAN;
-    let model = std::thread::scope(|scope| {
-        let mut model = model;
-        let (tx, rx) = std::sync::mpsc::sync_channel(2);
-        scope.spawn(move || {
-            for it in 0..opts.iterations {
-                let batch = sampler.batch(Stream::Train, (it * opts.batch) as u64, opts.batch);
-                if tx.send(batch).is_err() {
-                    return;
+    let mut mined = Vec::new();
+    let mut model = model;
+    // Phases between minings: each draws its batches one ahead on another thread, and the
+    // sampler's hard negatives change only between phases, so samples stay deterministic.
+    let mut first = 0;
+    while first < opts.iterations {
+        let last = match opts.mine_every {
+            Some(every) if first > 0 => {
+                let hard = crate::hard::mine(&model, sampler, device);
+                let m = Mining {
+                    iteration: first,
+                    places: hard.len(),
+                    top: hard.first().map_or(0.0, |h| h.score),
+                };
+                mined.push(m);
+                observe(Progress::Mined(m));
+                // The network's mistakes now, not every one it ever made: kept, the places of
+                // the first mining made the red cube's model miss the cube in 22 of 40
+                // held-out scenes (docs/graspnet.md).
+                let keep = hard.iter().take(crate::hard::KEEP);
+                sampler.set_hard(keep.map(|h| (h.centre, h.angle)).collect());
+                (first + every).min(opts.iterations)
+            }
+            Some(every) => every.min(opts.iterations),
+            None => opts.iterations,
+        };
+        model = std::thread::scope(|scope| {
+            let mut model = model;
+            let (tx, rx) = std::sync::mpsc::sync_channel(2);
+            scope.spawn(move || {
+                for it in first..last {
+                    let batch = sampler.batch(Stream::Train, (it * opts.batch) as u64, opts.batch);
+                    if tx.send(batch).is_err() {
+                        return;
+                    }
                 }
-            }
-        });
-        for it in 0..opts.iterations {
-            if stop.load(Ordering::Relaxed) {
-                return Err(TrainError::Interrupted(it));
-            }
-            let (inputs, labels) = rx.recv().expect("the sample thread runs as long as training");
-            let (x, y) = tensors(device, inputs, &labels);
-            let logits = model.forward(x).reshape([opts.batch, 1]);
-            let loss = bce.forward(logits, y);
-            let value = loss.clone().into_scalar::<f32>();
-            if !value.is_finite() {
-                return Err(TrainError::Diverged {
-                    iteration: it,
+            });
+            for it in first..last {
+                if stop.load(Ordering::Relaxed) {
+                    return Err(TrainError::Interrupted(it));
+                }
+                let (inputs, labels) = rx.recv().expect("the sample thread runs as long as training");
+                let (x, y) = tensors(device, inputs, &labels);
+                let logits = model.forward(x).reshape([opts.batch, 1]);
+                let loss = bce.forward(logits, y);
+                let value = loss.clone().into_scalar::<f32>();
+                if !value.is_finite() {
+                    return Err(TrainError::Diverged {
+                        iteration: it,
+                        loss: value,
+                    });
+                }
+                let grads = GradientsParams::from_grads(loss.backward(), &model);
+                model = optim.step(opts.lr, model, grads);
+                final_loss = value;
+                observe(Progress::Step {
+                    iteration: it + 1,
+                    of: opts.iterations,
                     loss: value,
                 });
+                if (it + 1) % opts.validate_every == 0 || it + 1 == opts.iterations {
+                    let a = accuracy(&model, validation, Stream::Validation, 400, device);
+                    curve.push(CurvePoint {
+                        iteration: it + 1,
+                        accuracy: a,
+                    });
+                    observe(Progress::Validated {
+                        iteration: it + 1,
+                        accuracy: a,
+                    });
+                }
             }
-            let grads = GradientsParams::from_grads(loss.backward(), &model);
-            model = optim.step(opts.lr, model, grads);
-            final_loss = value;
-            observe(Progress::Step {
-                iteration: it + 1,
-                of: opts.iterations,
-                loss: value,
-            });
-            if (it + 1) % opts.validate_every == 0 || it + 1 == opts.iterations {
-                let a = accuracy(&model, validation, Stream::Validation, 400, device);
-                curve.push(CurvePoint {
-                    iteration: it + 1,
-                    accuracy: a,
-                });
-                observe(Progress::Validated {
-                    iteration: it + 1,
-                    accuracy: a,
-                });
-            }
-        }
-        Ok(model)
-    })?;
+            Ok(model)
+        })?;
+        first = last;
+    }
+    // The caller's sampler is left as it came.
+    sampler.set_hard(Vec::new());
     Ok(Trained {
         model,
         curve,
+        mined,
         final_loss,
     })
 }

@@ -173,6 +173,50 @@ fn the_same_seed_gives_the_same_samples_on_any_thread_count() {
 }
 
 #[test]
+fn hard_negatives_are_drawn_around_their_places_and_keep_the_margins() {
+    let (target, others) = common::split("orange_cross");
+    let frames: Vec<_> = others.iter().map(|d| &d.frame).collect();
+    let sym = Symmetry::detect(&target.frame, graspnet::symmetry::DEFAULT_THRESHOLD).0;
+    let s = Sampler::new(&target.frame, frames, sym, Scheme::Multi, 9);
+    let before: Vec<_> = (0..2000).map(|i| s.spec(Stream::Train, i)).collect();
+    let centre = target.frame.centre();
+    // One place 20 px below the centre at the demonstrated turn, one at the centre turned
+    // 10 degrees: the second lies so close to a positive that some of its draws are not
+    // negatives and must be drawn again.
+    let places = [((centre.0, centre.1 + 20.0), 0.0), (centre, 10.0)];
+    s.set_hard(places.to_vec());
+    let mut target_negatives = 0;
+    let mut hard = 0;
+    for i in 0..20_000u64 {
+        let spec = s.spec(Stream::Train, i);
+        if spec.kind == Kind::Hard {
+            hard += 1;
+            assert!(s.is_negative(spec.centre, spec.angle), "{spec:?}");
+            let near = places.iter().any(|&((u, v), a)| {
+                (spec.centre.0 - u).abs() <= HARD_JITTER
+                    && (spec.centre.1 - v).abs() <= HARD_JITTER
+                    && graspnet::symmetry::wrap(spec.angle - a).abs() <= HARD_JITTER
+            });
+            assert!(near, "{spec:?}");
+        }
+        if spec.label() == 0.0 && spec.kind != Kind::Other {
+            target_negatives += 1;
+        }
+    }
+    let share = hard as f32 / target_negatives as f32;
+    assert!((share - HARD_SHARE).abs() < 0.02, "hard share {share}");
+    // Positives, other objects and the validation stream are as they were.
+    for (i, was) in before.iter().enumerate() {
+        if matches!(was.kind, Kind::Positive | Kind::Other) {
+            assert_eq!(s.spec(Stream::Train, i as u64), *was);
+        }
+    }
+    assert!((0..2000).all(|i| s.spec(Stream::Validation, i).kind != Kind::Hard));
+    s.set_hard(vec![]);
+    assert!((0..2000).all(|i| s.spec(Stream::Train, i) == before[i as usize]));
+}
+
+#[test]
 fn symmetric_positives_are_turned_about_the_object_not_the_frame() {
     use graspnet::symmetry::{object_mask, table_chroma};
     let (target, _) = common::split("teal_pentagon");

@@ -92,3 +92,36 @@ fn a_diverging_run_stops_with_an_error() {
     );
     assert!(matches!(result, Err(TrainError::Interrupted(0))));
 }
+
+#[test]
+fn mining_hard_negatives_keeps_the_same_seed_giving_the_same_weights() {
+    let (target, others) = common::split("orange_cross");
+    let device = Device::flex().autodiff();
+    let frames: Vec<_> = others.iter().map(|d| &d.frame).collect();
+    let opts = TrainOptions {
+        iterations: 7,
+        mine_every: Some(3),
+        ..TrainOptions::paper()
+    };
+    let weights = || {
+        let s = Sampler::new(&target.frame, frames.clone(), Symmetry::none(), Scheme::Multi, 4);
+        device.seed(4);
+        let t = train(
+            &device,
+            GraspNet::new(&device),
+            &s,
+            &s,
+            &opts,
+            &common::no_stop(),
+            &mut |_| {},
+        )
+        .unwrap();
+        let at: Vec<_> = t.mined.iter().map(|m| m.iteration).collect();
+        assert_eq!(at, [3, 6], "mined after every 3 iterations");
+        (t.model.flat(), t.mined)
+    };
+    let (a, mined_a) = weights();
+    let (b, mined_b) = weights();
+    assert_eq!(mined_a, mined_b);
+    assert!(a == b, "two runs with the same seed differ");
+}

@@ -1,0 +1,57 @@
+//! Hard negatives (beyond the paper): where the part-trained network answers "target" on its
+//! own demonstration frame, though the labels say it is not.
+//!
+//! Why: the paper's network averages its features over the crop, so it knows little of where
+//! in the crop a feature is. A crop of the orange cross shifted 24 px along an arm, or 67 px
+//! down (its lower arm at the top, the half cylinder's shadow at the bottom) scored 0.99 and
+//! 1.00 after 512 iterations, on the demonstration frame itself; in held-out scenes the same
+//! places won the first search (docs/graspnet.md). Random negatives land on such places too
+//! rarely (the offset and the turn must both be right) for training to learn them. So
+//! training looks for them: the frame is turned through every `STEP` degrees, the network's
+//! map of each turned frame read, and every cell the labels call a negative that scores above
+//! `FLOOR` becomes a place the sampler draws negatives around (crate::sampler, `set_hard`).
+//! The classic bootstrapping of detector training (hard negative mining), on one frame.
+
+use crate::map::ActivationMap;
+use crate::model::GraspNet;
+use crate::sampler::Sampler;
+use burn::prelude::*;
+
+/// Turns of the frame the network is read at: the rotation search's 10-degree step, all round.
+pub const STEP: f32 = 10.0;
+/// A negative that scores above this is a hard one.
+pub const FLOOR: f32 = 0.5;
+/// How far past the margins (px, and degrees) a place must lie to count.
+pub const CLEAR: f32 = 8.0;
+/// Training draws around at most this many places, the highest-scoring.
+pub const KEEP: usize = 256;
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HardNegative {
+    /// Frame point and turn of the crop that the cell sees.
+    pub centre: (f32, f32),
+    pub angle: f32,
+    pub score: f32,
+}
+
+/// Every hard negative of the sampler's target frame under `model`, highest score first.
+pub fn mine(model: &GraspNet, sampler: &Sampler, device: &Device) -> Vec<HardNegative> {
+    let frame = sampler.target();
+    let turns = (360.0 / STEP).round() as usize;
+    let mut found = Vec::new();
+    for k in 0..turns {
+        let angle = crate::symmetry::wrap(-180.0 + STEP * k as f32);
+        let map = ActivationMap::of(model, &frame.turned(angle), device);
+        for i in 0..map.height {
+            for j in 0..map.width {
+                let score = map.at(i, j);
+                let centre = frame.point_of_turned(angle, ActivationMap::cell_centre(i, j));
+                if score > FLOOR && sampler.is_clearly_negative(centre, angle, CLEAR) {
+                    found.push(HardNegative { centre, angle, score });
+                }
+            }
+        }
+    }
+    found.sort_by(|a, b| b.score.total_cmp(&a.score));
+    found
+}
