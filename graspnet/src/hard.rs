@@ -5,12 +5,14 @@
 //! in the crop a feature is. A crop of the orange cross shifted 24 px along an arm, or 67 px
 //! down (its lower arm at the top, the half cylinder's shadow at the bottom) scored 0.99 and
 //! 1.00 after 512 iterations, on the demonstration frame itself; in held-out scenes the same
-//! places won the first search (docs/graspnet.md). Random negatives land on such places too
-//! rarely (the offset and the turn must both be right) for training to learn them. So
-//! training looks for them: the frame is turned through every `STEP` degrees, the network's
-//! map of each turned frame read, and every cell the labels call a negative that scores above
-//! `FLOOR` becomes a place the sampler draws negatives around (crate::sampler, `set_hard`).
+//! places won the first search (docs/graspnet.md). Random negatives land on such places
+//! rarely (the offset and the turn must both be right). So training looks for them: the
+//! frame is turned through every `STEP` degrees, the network's map of each turned frame read,
+//! and every cell the labels call a negative that scores above `FLOOR` becomes a place the
+//! sampler draws negatives around (crate::sampler, `set_hard`).
 //! The classic bootstrapping of detector training (hard negative mining), on one frame.
+//! It took the cross's held-out first answers from 14 to 39 of 40; how is not settled: the
+//! places themselves are learnt only slowly (docs/graspnet.md).
 
 use crate::map::ActivationMap;
 use crate::model::GraspNet;
