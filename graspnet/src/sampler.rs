@@ -182,9 +182,7 @@ impl<'a> Sampler<'a> {
     /// margins: far enough off the centre, or turned far enough from every orientation that
     /// looks as demonstrated.
     pub fn is_negative(&self, at: (f32, f32), angle: f32) -> bool {
-        let centre = self.target.centre();
-        let off = ((at.0 - centre.0).powi(2) + (at.1 - centre.1).powi(2)).sqrt();
-        off >= POSITION_MARGIN || self.symmetry.distance(angle) >= ROTATION_MARGIN
+        self.is_clearly_negative(at, angle, 0.0)
     }
 
     /// As `is_negative`, with both margins widened by `slack`.
