@@ -1,7 +1,12 @@
 //! The training step alone, timed the way graspnet/benches/torch_graspnet.py times PyTorch's:
-//! the same network, batch, loss and optimiser on a fixed random batch.
+//! the same network, batch, loss and optimiser on a fixed random batch; and what else a
+//! training iteration costs.
 
+use crate::demo::Demo;
 use crate::model::{CROP, GraspNet};
+use crate::patches;
+use crate::sampler::{Sampler, Scheme, Stream};
+use crate::symmetry::Symmetry;
 use crate::train::tensors;
 use burn::nn::loss::BinaryCrossEntropyLossConfig;
 use burn::optim::{AdamConfig, GradientsParams};
@@ -29,8 +34,9 @@ pub fn training_steps(device: &Device, steps: usize, batch: usize, warmup: usize
             start = Instant::now();
         }
         let t = Instant::now();
-        let (x, y) = tensors(device, inputs.clone(), &labels);
-        let loss = bce.forward(model.forward(x).reshape([batch, 1]), y);
+        // The patch matrices are made on the sample thread in training; here they count.
+        let (x, y) = tensors(device, patches::of_crops(&inputs), &labels);
+        let loss = bce.forward(model.forward_patches(x).reshape([batch, 1]), y);
         let grads = GradientsParams::from_grads(loss.backward(), &model);
         model = optim.step(1e-3, model, grads);
         let _ = loss.into_scalar::<f32>();
@@ -44,4 +50,52 @@ pub fn training_steps(device: &Device, steps: usize, batch: usize, warmup: usize
         median_ms: times[times.len() / 2],
         total_s,
     }
+}
+
+/// What a training iteration costs besides its step, on a real demonstration: drawing a batch
+/// of crops (the multi scheme), laying out their patch matrices (both on the sample thread),
+/// and one mining of hard negatives (three per 512 iterations). Median milliseconds.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct IterationParts {
+    pub sample_ms: f64,
+    pub patches_ms: f64,
+    pub mining_ms: f64,
+}
+
+pub fn iteration_parts(target: &Demo, others: &[Demo], batch: usize, device: &Device) -> IterationParts {
+    let frames = others.iter().map(|d| &d.frame).collect();
+    let sampler = Sampler::new(&target.frame, frames, Symmetry::none(), Scheme::Multi, 0);
+    let mut draw = 0;
+    let sample_ms = median_ms(10, || {
+        draw += 1;
+        sampler.batch(Stream::Train, draw * batch as u64, batch);
+    });
+    let (crops, _) = sampler.batch(Stream::Train, 0, batch);
+    let patches_ms = median_ms(10, || {
+        patches::of_crops(&crops);
+    });
+    device.seed(0);
+    let model = GraspNet::new(device);
+    let mining_ms = median_ms(3, || {
+        crate::hard::mine(&model, &sampler, device);
+    });
+    IterationParts {
+        sample_ms,
+        patches_ms,
+        mining_ms,
+    }
+}
+
+/// Median of `runs` timed runs after one untimed.
+fn median_ms(runs: usize, mut f: impl FnMut()) -> f64 {
+    f();
+    let mut times: Vec<f64> = (0..runs)
+        .map(|_| {
+            let t = Instant::now();
+            f();
+            t.elapsed().as_secs_f64() * 1e3
+        })
+        .collect();
+    times.sort_by(f64::total_cmp);
+    times[runs / 2]
 }

@@ -58,6 +58,10 @@ impl Frame {
 /// Mirror index into [0, n): ... 2 1 0 | 0 1 2 ... n-1 | n-1 n-2 ...
 #[inline]
 fn reflect(i: i64, n: i64) -> usize {
+    // Nearly every sample lies inside: no division for those.
+    if (0..n).contains(&i) {
+        return i as usize;
+    }
     let period = 2 * n;
     let m = i.rem_euclid(period);
     (if m >= n { period - 1 - m } else { m }) as usize

@@ -5,7 +5,8 @@
 //!   [`sampler`]: the training and test samples; [`hard`]: hard negatives mined while training;
 //!   [`sheet`]: a contact sheet of them
 //! - [`symmetry`]: rotations under which the object looks the same
-//! - [`model`]: the network; [`train`], [`reptile`]: the recipes
+//! - [`model`]: the network; [`patches`]: its first layer as a matrix product, for training;
+//!   [`train`], [`reptile`]: the recipes
 //! - [`export`]: ONNX with metadata, checked against tract; [`card`]: the model card
 //! - [`eval`]: the paper's evaluation protocol; [`plot`]: curves and activation overlays
 //! - [`scene`]: held-out scenes rendered by the simulator, with ground truth
@@ -16,6 +17,7 @@ pub mod frame;
 pub mod hard;
 pub mod likeness;
 pub mod model;
+pub mod patches;
 pub mod recipe;
 pub mod relight;
 pub mod reptile;

@@ -8,6 +8,7 @@
 //! the pool to 1x1; a 640x480 frame to a 33x23 activation map. Every output cell sees a
 //! 125x125 receptive field; cell (i, j) is centred on input pixel (16 j + 62, 16 i + 62).
 
+use crate::patches;
 use burn::nn::conv::{Conv2d, Conv2dConfig};
 use burn::nn::pool::{AvgPool2d, AvgPool2dConfig};
 use burn::prelude::*;
@@ -74,7 +75,28 @@ impl GraspNet {
 
     /// Logits: `[N, 1, map_h, map_w]` for normalised input `[N, 3, H, W]`.
     pub fn forward(&self, x: Tensor<4>) -> Tensor<4> {
-        let x = relu(self.conv1.forward(x));
+        self.after_conv1(relu(self.conv1.forward(x)))
+    }
+
+    /// Logits `[N, 1, 1, 1]` for crops given as their patch matrices `[N, ROWS, COLUMNS]`
+    /// ([`crate::patches`]): the same function as [`Self::forward`] of the crops, trained
+    /// several times faster.
+    pub fn forward_patches(&self, patches: Tensor<3>) -> Tensor<4> {
+        let [n, rows, columns] = patches.dims();
+        assert_eq!(
+            [rows, columns],
+            [patches::ROWS, patches::COLUMNS],
+            "crop patch matrices"
+        );
+        let filters = self.conv1.weight.dims()[0];
+        let w = self.conv1.weight.val().reshape([1, filters, rows]);
+        let b = self.conv1.bias.as_ref().expect("every layer has a bias").val();
+        let x = w.matmul(patches) + b.reshape([1, filters, 1]);
+        let x = x.reshape([n, filters, patches::SIDE, patches::SIDE]);
+        self.after_conv1(relu(x))
+    }
+
+    fn after_conv1(&self, x: Tensor<4>) -> Tensor<4> {
         let x = relu(self.conv2.forward(x));
         let x = relu(self.conv3.forward(x));
         let x = relu(self.conv4.forward(x));
@@ -211,6 +233,24 @@ mod tests {
         assert_eq!(out.dims(), [2, 1, 1, 1]);
         let out = net.forward(Tensor::zeros([1, 3, 480, 640], &d));
         assert_eq!(out.dims(), [1, 1, 23, 33]);
+    }
+
+    #[test]
+    fn patches_give_what_the_convolution_gives() {
+        let d = Device::flex();
+        d.seed(3);
+        let net = GraspNet::new(&d);
+        let crops: Vec<f32> = (0..3 * 3 * CROP * CROP)
+            .map(|i| ((i * 7919) % 4001) as f32 / 1000.0 - 2.0)
+            .collect();
+        let x = Tensor::<4>::from_data(TensorData::new(crops.clone(), [3, 3, CROP, CROP]), &d);
+        let p = TensorData::new(patches::of_crops(&crops), [3, patches::ROWS, patches::COLUMNS]);
+        let by_conv = to_vec(net.forward(x));
+        let by_patches = to_vec(net.forward_patches(Tensor::from_data(p, &d)));
+        assert_eq!(by_patches.len(), 3);
+        for (a, b) in by_conv.iter().zip(&by_patches) {
+            assert!((a - b).abs() < 1e-4, "convolution {a}, patches {b}");
+        }
     }
 
     #[test]

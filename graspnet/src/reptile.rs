@@ -13,7 +13,7 @@ use crate::demo::{Demo, hex};
 use crate::model::GraspNet;
 use crate::recipe::Job;
 use crate::sampler::{Sampler, Scheme, Stream};
-use crate::train::{TrainError, tensors};
+use crate::train::{TrainError, samples, tensors};
 use burn::nn::loss::BinaryCrossEntropyLossConfig;
 use burn::optim::{AdamConfig, GradientsParams};
 use burn::prelude::*;
@@ -101,9 +101,9 @@ pub fn meta_train(
             for _ in 0..opts.inner_iterations {
                 let first = draws[task] * opts.inner_batch as u64;
                 draws[task] += 1;
-                let (inputs, labels) = samplers[task].batch(Stream::Train, first, opts.inner_batch);
+                let (inputs, labels) = samples(&samplers[task], Stream::Train, first, opts.inner_batch);
                 let (x, y) = tensors(device, inputs, &labels);
-                let loss = bce.forward(model.forward(x).reshape([opts.inner_batch, 1]), y);
+                let loss = bce.forward(model.forward_patches(x).reshape([opts.inner_batch, 1]), y);
                 let value = loss.clone().into_scalar::<f32>();
                 if !value.is_finite() {
                     return Err(TrainError::Diverged {

@@ -1,7 +1,8 @@
 //! The training loop shared by every recipe: Adam on binary cross-entropy, batches generated one
-//! ahead on another thread while the current one trains.
+//! ahead on another thread (crops and their patch matrices) while the current one trains.
 
 use crate::model::{CROP, GraspNet};
+use crate::patches;
 use crate::sampler::{Sampler, Stream};
 use burn::nn::loss::BinaryCrossEntropyLossConfig;
 use burn::optim::{AdamConfig, GradientsParams};
@@ -81,42 +82,84 @@ pub struct Trained {
     pub final_loss: f32,
 }
 
-/// A batch as tensors on `device`.
-pub fn tensors(device: &Device, inputs: Vec<f32>, labels: &[f32]) -> (Tensor<4>, Tensor<2, Int>) {
+/// A batch as tensors on `device`: its crops' patch matrices ([`patches`]) and its labels.
+pub fn tensors(device: &Device, patches: Vec<f32>, labels: &[f32]) -> (Tensor<3>, Tensor<2, Int>) {
     let n = labels.len();
-    let x = Tensor::<4>::from_data(TensorData::new(inputs, [n, 3, CROP, CROP]), device);
+    let shape = [n, patches::ROWS, patches::COLUMNS];
+    let x = Tensor::<3>::from_data(TensorData::new(patches, shape), device);
     let y: Vec<i64> = labels.iter().map(|&l| l as i64).collect();
     (x, Tensor::<2, Int>::from_data(TensorData::new(y, [n, 1]), device))
 }
 
+/// `n` samples of a stream from sample `first` on: the network's input (patch matrices) and
+/// the labels.
+pub fn samples(sampler: &Sampler, stream: Stream, first: u64, n: usize) -> (Vec<f32>, Vec<f32>) {
+    let (crops, labels) = sampler.batch(stream, first, n);
+    (patches::of_crops(&crops), labels)
+}
+
+/// Crops evaluated at a time: a crop's patch matrix is 19 times the crop.
+const CHUNK: usize = 64;
+
+/// The network's logit for each of `crops` (`[n, 3, CROP, CROP]`), without gradients.
+fn logits(model: &GraspNet, crops: &[f32], device: &Device) -> Vec<f32> {
+    let model = model.valid();
+    let device = device.clone().without_autodiff();
+    let mut out = Vec::with_capacity(crops.len() / (3 * CROP * CROP));
+    for chunk in crops.chunks(CHUNK * 3 * CROP * CROP) {
+        let n = chunk.len() / (3 * CROP * CROP);
+        let shape = [n, patches::ROWS, patches::COLUMNS];
+        let x = Tensor::<3>::from_data(TensorData::new(patches::of_crops(chunk), shape), &device);
+        out.extend(crate::model::to_vec(model.forward_patches(x)));
+    }
+    out
+}
+
 /// The network's probability for each sample of a batch of crops (inputs `[n, 3, CROP, CROP]`).
 pub fn probabilities(model: &GraspNet, inputs: Vec<f32>, device: &Device) -> Vec<f32> {
-    let n = inputs.len() / (3 * CROP * CROP);
-    let device = device.clone().without_autodiff();
-    let x = Tensor::<4>::from_data(TensorData::new(inputs, [n, 3, CROP, CROP]), &device);
-    crate::model::to_vec(burn::tensor::activation::sigmoid(model.valid().forward(x)))
+    let sigmoid = |z: f32| 1.0 / (1.0 + (-z).exp());
+    logits(model, &inputs, device).into_iter().map(sigmoid).collect()
+}
+
+fn right_answers(logits: &[f32], labels: &[f32]) -> usize {
+    logits
+        .iter()
+        .zip(labels)
+        .filter(|(z, l)| (**z > 0.0) == (**l > 0.5))
+        .count()
 }
 
 /// Fraction of `count` samples of a stream (half positive, half negative) the model gets right.
 pub fn accuracy(model: &GraspNet, sampler: &Sampler, stream: Stream, count: usize, device: &Device) -> f64 {
-    let model = model.valid();
-    let device = device.clone().without_autodiff();
-    let mut right = 0usize;
-    let chunk = 250;
+    let mut right = 0;
     let mut first = 0;
     while first < count {
-        let n = chunk.min(count - first);
-        let (inputs, labels) = sampler.batch(stream, first as u64, n);
-        let (x, _) = tensors(&device, inputs, &labels);
-        let logits = crate::model::to_vec(model.forward(x));
-        right += logits
-            .iter()
-            .zip(&labels)
-            .filter(|(z, l)| (**z > 0.0) == (**l > 0.5))
-            .count();
+        let n = CHUNK.min(count - first);
+        let (crops, labels) = sampler.batch(stream, first as u64, n);
+        right += right_answers(&logits(model, &crops, device), &labels);
         first += n;
     }
     right as f64 / count as f64
+}
+
+/// Samples drawn once and scored again and again: the validation set, 400 samples at every
+/// 16th iteration.
+pub struct Drawn {
+    crops: Vec<f32>,
+    labels: Vec<f32>,
+}
+
+impl Drawn {
+    pub fn new(sampler: &Sampler, stream: Stream, count: usize) -> Self {
+        let (crops, labels) = sampler.batch(stream, 0, count);
+        Self { crops, labels }
+    }
+
+    /// Fraction of the samples the model gets right.
+    pub fn accuracy(&self, model: &GraspNet, device: &Device) -> f64 {
+        let right = right_answers(&logits(model, &self.crops, device), &self.labels);
+        right as f64 / self.labels.len() as f64
+    }
 }
 
 /// Trains `model` on `sampler`'s training stream, validating on `validation` (the multi scheme,
@@ -135,9 +178,10 @@ pub fn train(
         .with_epsilon(1e-8)
         .init();
     let bce = BinaryCrossEntropyLossConfig::new().with_logits(true).init(device);
+    let validation = Drawn::new(validation, Stream::Validation, 400);
     let mut curve = vec![CurvePoint {
         iteration: 0,
-        accuracy: accuracy(&model, validation, Stream::Validation, 400, device),
+        accuracy: validation.accuracy(&model, device),
     }];
     let mut final_loss = f32::NAN;
     let mut mined = Vec::new();
@@ -171,7 +215,7 @@ pub fn train(
             let (tx, rx) = std::sync::mpsc::sync_channel(2);
             scope.spawn(move || {
                 for it in first..last {
-                    let batch = sampler.batch(Stream::Train, (it * opts.batch) as u64, opts.batch);
+                    let batch = samples(sampler, Stream::Train, (it * opts.batch) as u64, opts.batch);
                     if tx.send(batch).is_err() {
                         return;
                     }
@@ -183,7 +227,7 @@ pub fn train(
                 }
                 let (inputs, labels) = rx.recv().expect("the sample thread runs as long as training");
                 let (x, y) = tensors(device, inputs, &labels);
-                let logits = model.forward(x).reshape([opts.batch, 1]);
+                let logits = model.forward_patches(x).reshape([opts.batch, 1]);
                 let loss = bce.forward(logits, y);
                 let value = loss.clone().into_scalar::<f32>();
                 if !value.is_finite() {
@@ -201,7 +245,7 @@ pub fn train(
                     loss: value,
                 });
                 if (it + 1) % opts.validate_every == 0 || it + 1 == opts.iterations {
-                    let a = accuracy(&model, validation, Stream::Validation, 400, device);
+                    let a = validation.accuracy(&model, device);
                     curve.push(CurvePoint {
                         iteration: it + 1,
                         accuracy: a,

@@ -1,30 +1,35 @@
-//! burn's backward pass through GraspNet agrees with finite differences. The loss is linear in
-//! the logits (sum of logit times +-1), so the gradients are large enough for f32 central
-//! differences to resolve; BCE's own derivative is burn's, tested upstream.
+//! burn's backward pass through GraspNet, as training runs it (the first layer as a product
+//! with the crops' patch matrices), agrees with finite differences of the network as it is
+//! exported (the first layer a convolution of the crops). The loss is linear in the logits (sum
+//! of logit times +-1), so the gradients are large enough for f32 central differences to
+//! resolve; BCE's own derivative is burn's, tested upstream.
 
 mod common;
 
 use burn::prelude::*;
+use graspnet::model::CROP;
 use graspnet::model::GraspNet;
+use graspnet::patches;
 use graspnet::sampler::{Sampler, Scheme, Stream};
 use graspnet::symmetry::Symmetry;
 use graspnet::train::tensors;
 
-fn loss(model: &GraspNet, x: &Tensor<4>, y: &Tensor<2, Int>) -> Tensor<1> {
-    let sign = y.clone().float().mul_scalar(2.0).sub_scalar(1.0);
-    (model.forward(x.clone()).reshape([2, 1]) * sign).sum()
+fn signs(y: &Tensor<2, Int>) -> Tensor<2> {
+    y.clone().float().mul_scalar(2.0).sub_scalar(1.0)
 }
 
 #[test]
 fn gradients_match_finite_differences() {
     let (target, _) = common::split("orange_cross");
     let s = Sampler::new(&target.frame, vec![], Symmetry::none(), Scheme::Single, 5);
-    let (inputs, labels) = s.batch(Stream::Train, 0, 2); // one positive, one negative
+    let (crops, labels) = s.batch(Stream::Train, 0, 2); // one positive, one negative
     let device = Device::flex().autodiff();
     device.seed(11);
     let model = GraspNet::new(&device);
-    let (x, y) = tensors(&device, inputs.clone(), &labels);
-    let grads = loss(&model, &x, &y).backward();
+    let (x, y) = tensors(&device, patches::of_crops(&crops), &labels);
+    let grads = (model.forward_patches(x).reshape([2, 1]) * signs(&y))
+        .sum()
+        .backward();
     let analytic: Vec<f32> = [
         model.conv1.weight.val().grad(&grads).unwrap().into_data(),
         model.conv4.weight.val().grad(&grads).unwrap().into_data(),
@@ -47,9 +52,13 @@ fn gradients_match_finite_differences() {
     // layout is conv1.w, conv1.b, conv2.w, ..., fc2.w, fc2.b.
     let plain = Device::flex();
     let flat = model.valid().flat();
-    let (xp, yp) = tensors(&plain, inputs, &labels);
+    let (_, yp) = tensors(&plain, patches::of_crops(&crops), &labels);
+    let xp = Tensor::<4>::from_data(TensorData::new(crops, [2, 3, CROP, CROP]), &plain);
     let base = GraspNet::new(&plain);
-    let f = |p: &[f32]| loss(&base.clone().with_flat(p), &xp, &yp).into_scalar::<f32>() as f64;
+    let f = |p: &[f32]| {
+        let logits = base.clone().with_flat(p).forward(xp.clone()).reshape([2, 1]);
+        (logits * signs(&yp)).sum().into_scalar::<f32>() as f64
+    };
     let offsets = {
         let sizes = [600, 8, 1600, 8, 3200, 16, 6400, 16, 256, 16, 16, 1];
         let start = |k: usize| sizes[..k].iter().sum::<usize>();
