@@ -98,6 +98,13 @@ enum Command {
         batch: usize,
         #[arg(long, default_value_t = 20)]
         warmup: usize,
+        /// Also time the rest of an iteration (samples, patch matrices, a mining) on this
+        /// folder's demonstrations...
+        #[arg(long, requires = "object")]
+        demos: Option<PathBuf>,
+        /// ...with this block as the target.
+        #[arg(long, requires = "demos")]
+        object: Option<String>,
     },
     /// Show the rotations under which an object's demonstration looks the same.
     Symmetry {
@@ -198,12 +205,21 @@ fn main() -> anyhow::Result<()> {
     let cli = Cli::parse();
     let device = device(&cli.device)?;
     match cli.command {
-        Command::Bench { steps, batch, warmup } => {
+        Command::Bench {
+            steps,
+            batch,
+            warmup,
+            demos,
+            object,
+        } => {
             let t = graspnet::bench::training_steps(&device, steps, batch, warmup);
-            println!(
-                "{}",
-                serde_json::json!({"framework": format!("burn 0.22 {}", cli.device), "median_ms": t.median_ms, "total_s": t.total_s})
-            );
+            let mut out = serde_json::json!({"framework": format!("burn 0.22 {}", cli.device), "median_ms": t.median_ms, "total_s": t.total_s});
+            if let (Some(demos), Some(object)) = (demos, object) {
+                let (target, others) = split(load_all(&demos)?, &object, &demos)?;
+                let parts = graspnet::bench::iteration_parts(&target, &others, batch, &device);
+                out["parts"] = serde_json::to_value(parts)?;
+            }
+            println!("{out}");
         }
         Command::Eval {
             demos,

@@ -25,16 +25,38 @@ pub fn run(root: &Path) -> anyhow::Result<()> {
     };
 
     println!("\none training step, batch 64, fixed batch (median of 100 after 10 warm-up):");
-    let burn_step = json(Command::new(&graspnet).arg("bench").args(steps_args(100, 10)))?;
+    let demos = root.join("graspnet/tests/fixtures/demos");
+    let burn_step = json(
+        Command::new(&graspnet)
+            .arg("bench")
+            .args(steps_args(100, 10))
+            .args(["--object", TARGET])
+            .arg("--demos")
+            .arg(&demos),
+    )?;
     let torch_step = torch(100, 10)?;
     let (b, t) = (ms(&burn_step)?, ms(&torch_step)?);
     println!("  {:<28} {b:>8.1} ms", name(&burn_step));
     println!("  {:<28} {t:>8.1} ms", name(&torch_step));
     println!("  ratio burn / pytorch          {:>8.2}x", b / t);
 
+    let parts = &burn_step["parts"];
+    println!("\nthe rest of a training iteration ({TARGET}, multi scheme, medians):");
+    println!(
+        "  64 crops drawn (sample thread)                {:>8.1} ms",
+        field(parts, "sample_ms")?
+    );
+    println!(
+        "  their patch matrices (sample thread)          {:>8.1} ms",
+        field(parts, "patches_ms")?
+    );
+    println!(
+        "  one mining of hard negatives (3 in 512 its)   {:>8.1} ms",
+        field(parts, "mining_ms")?
+    );
+
     // End to end, as a user waits for it: sampling, validation every 16 iterations and export
     // included on our side; PyTorch's figure is its training steps alone, on a fixed batch.
-    let demos = root.join("graspnet/tests/fixtures/demos");
     let out = root.join("runs/bench-train");
     println!("\nsingle recipe, 512 x 64, end to end ({TARGET}):");
     let single = recipe_wall(&graspnet, &demos, &out, "single")?;
