@@ -1,6 +1,10 @@
 //! `graspnet`: train, evaluate, export and look at GraspNet models from the command line.
 //! The host's train skill calls the library, not this CLI.
 
+// Training frees and takes back buffers of 8-74 MB every step (Cargo.toml).
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 use anyhow::Context;
 use clap::{Parser, Subcommand};
 use graspnet::demo::{Demo, load_all};

@@ -6,6 +6,10 @@
 //! Exit codes: 0 done, 1 invalid program, 3 a step failed, 130 Ctrl-C. `schema` writes JSON
 //! Schemas of the three file kinds for editors.
 
+// The train skill frees and takes back buffers of 8-74 MB every step (Cargo.toml).
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 use std::process::ExitCode;
