@@ -1,9 +1,9 @@
 //! Teach -> train -> pick in the simulated cell, in lockstep, judged by the simulator's ground
 //! truth: every block taught (as a cell is set up: each model learns the others as
 //! negatives), three trained and picked, two of them a look-alike pair placed next to each
-//! other; the plugin hot-swapped during the last pick's servo phase. Then one pick in the
-//! realtime clock, where perception's latency counts: every camera frame is used once the
-//! target is tracked.
+//! other; the plugin hot-swapped during the last pick's servo phase. Then one block trained
+//! and picked in the realtime clock, where perception's latency counts: every camera frame is
+//! used once the target is tracked.
 
 use e2e::{Sim, Workspace, cellhost_run, root, run, watch};
 
@@ -101,17 +101,23 @@ fn taught_blocks_are_picked_wherever_they_lie_even_next_to_their_look_alike() {
     realtime_pick_uses_every_frame(&ws);
 }
 
-/// The red cube picked from a realtime cell: only a step that leaves less than half a frame
+/// The red cube trained again and picked in a realtime cell. The simulator's camera is off
+/// while it trains and on again for the pick. Only a step that leaves less than half a frame
 /// period to spare (the first, whole-frame search; a slow moment of a loaded machine) may let
 /// frames go unused.
 fn realtime_pick_uses_every_frame(ws: &Workspace) {
     let sim = Sim::start("realtime");
     let program = ws.program(
         "pick-realtime",
-        "  - {call: sim_shuffle, with: {object: red_cube, offset_m: 0.08, turn_deg: 45, others: 3, seed: 7}}\n  - {call: move_to, with: {pose: home}}\n  - {call: pick, with: {object: red_cube}}\n",
+        "  - {call: train, with: {object: red_cube, recipe: multi}}\n  - {call: sim_shuffle, with: {object: red_cube, offset_m: 0.08, turn_deg: 45, others: 3, seed: 7}}\n  - {call: move_to, with: {pose: home}}\n  - {call: pick, with: {object: red_cube}}\n",
     );
-    let done = run(cellhost_run(&program, &sim, &[]));
+    let done = run(cellhost_run(&program, &sim, &["--train-iterations", "200"]));
     assert!(done.status.success(), "the realtime pick failed:\n{}", done.log);
+    assert!(
+        done.log.contains("the simulator's camera is off while training"),
+        "{}",
+        done.log
+    );
     assert!(sim.truth(&sim.client(), "red_cube").grasped, "{}", done.log);
     let report = ws.last_report();
     let servo = std::fs::read_dir(&report)

@@ -1,8 +1,9 @@
 //! Training GraspNet for a taught object, with progress bars; the model goes to models/.
 
-use crate::ctx::Ctx;
+use crate::ctx::{Ctx, T};
 use crate::value::{Args, Value, record};
 use anyhow::Context;
+use cell_protocol::{ClockMode, ClockRequest};
 use graspnet::demo::Demo;
 use graspnet::recipe::{Job, Recipe};
 
@@ -37,6 +38,21 @@ pub fn train_model(ctx: &mut Ctx, args: &Args) -> anyhow::Result<Option<Value>> 
     let device = burn::prelude::Device::flex().autodiff();
     let mut bars = graspnet::progress::Bars::new(job.meta.outer_iterations);
     let out = ctx.models_dir();
+    // A real cell's camera renders on its own hardware; a realtime simulator's renders on the
+    // cores that train (its 30 Hz took 50 s where the same fine-tune alone took 39 s). Nothing
+    // looks at frames while a model trains, so a realtime simulator stops rendering meanwhile.
+    // (Not a lockstep one: without its camera it runs its physics free, on a core of its own.)
+    let pause_camera = match ctx.config.sim {
+        Some(_) => {
+            let clock = ctx.cell.sim_clock(ClockRequest::query(), T)?;
+            clock.camera && clock.mode == ClockMode::Realtime
+        }
+        None => false,
+    };
+    if pause_camera {
+        ctx.cell.sim_clock(ClockRequest::camera(false), T)?;
+        ctx.report.log("  the simulator's camera is off while training");
+    }
     let written = graspnet::pipeline::train_and_export(
         &job,
         &target,
@@ -48,7 +64,13 @@ pub fn train_model(ctx: &mut Ctx, args: &Args) -> anyhow::Result<Option<Value>> 
         &device,
         &ctx.stop,
         &mut |p| bars.observe(p),
-    )?;
+    );
+    let camera = match pause_camera {
+        true => ctx.cell.sim_clock(ClockRequest::camera(true), T).map(drop),
+        false => Ok(()),
+    };
+    let written = written?;
+    camera?;
     bars.finish();
     let c = &written.card;
     let (onnx, _) = graspnet::card::paths(&out, object);
