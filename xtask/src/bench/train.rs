@@ -7,7 +7,7 @@ use crate::util::{cargo, output, sh};
 use anyhow::Context;
 use serde_json::Value;
 use std::path::Path;
-use std::process::Command;
+use std::process::{Command, Stdio};
 use std::time::Instant;
 
 const TARGET: &str = "red_cube";
@@ -70,7 +70,8 @@ pub fn run(root: &Path) -> anyhow::Result<()> {
         .arg("--demos")
         .arg(&demos)
         .arg("--out")
-        .arg(&out))?;
+        .arg(&out)
+        .stdout(Stdio::null()))?;
     println!(
         "  meta-training (once per set of demos; cached): {:.1} s",
         start.elapsed().as_secs_f64()
@@ -94,12 +95,14 @@ fn steps_args(steps: usize, warmup: usize) -> Vec<String> {
 
 /// Trains with the CLI and returns the wall time its model card records.
 fn recipe_wall(graspnet: &Path, demos: &Path, out: &Path, recipe: &str) -> anyhow::Result<f64> {
+    // Its summary lines would land in the report; its progress bars (stderr) stay.
     sh(Command::new(graspnet)
         .args(["train", "--no-test", "--object", TARGET, "--recipe", recipe])
         .arg("--demos")
         .arg(demos)
         .arg("--out")
-        .arg(out))?;
+        .arg(out)
+        .stdout(Stdio::null()))?;
     let card = out.join(format!("{TARGET}.yaml"));
     let text = std::fs::read_to_string(&card).with_context(|| format!("reading {}", card.display()))?;
     text.lines()
