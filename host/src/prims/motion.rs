@@ -35,7 +35,8 @@ pub fn move_by(ctx: &mut Ctx, args: &Args) -> anyhow::Result<Option<Value>> {
     Ok(None)
 }
 
-/// Straight down (or up) to `height` above the table, keeping x and y. Two parallel fingers
+/// Straight down (or up) to `height` above the table, keeping x and y, the last 5 cm slowly.
+/// Two parallel fingers
 /// grasp the same either way round, so a tool turned more than 90 degrees from the home turn
 /// (a block taught at yaw 180, then turned further by the servo) first turns half a revolution
 /// where it is: near the end of the wrist's range the arm cannot follow a straight descent.
@@ -52,9 +53,20 @@ pub fn descend(ctx: &mut Ctx, args: &Args) -> anyhow::Result<Option<Value>> {
         go(ctx, Pose::top_down([x, y, z0], yaw), None)?;
     }
     let z = ctx.config.table.height + args.num("height");
+    // Slow only where the fingers pass the object's top: the last SLOW_M, at 0.1 m/s. Above
+    // it, free space at the cell's collaborative speed (the whole way slow took 6.3 s of the
+    // operator's 30 s wait, docs/benchmarks.md).
+    let near = z + SLOW_M;
+    if z0 > near + 0.01 {
+        go(ctx, Pose::top_down([x, y, near], yaw), None)?;
+    }
     go(ctx, Pose::top_down([x, y, z], yaw), Some(0.1))?;
     Ok(None)
 }
+
+/// The stretch above the grasp height a descent goes slowly: above the tallest block's top
+/// (40 mm, grasped at half its height) with 25 mm to spare.
+const SLOW_M: f64 = 0.05;
 
 pub fn lift(ctx: &mut Ctx, args: &Args) -> anyhow::Result<Option<Value>> {
     let p = here(ctx)?;
