@@ -30,13 +30,16 @@ pub fn run(root: &Path) -> anyhow::Result<()> {
             .args(["--connect", &endpoint]);
         c
     };
-    if !ws.join("cache/reptile").exists() {
-        println!("first-pick: setting the cell up (once, not timed): teach every block, meta-train");
+    if !ws.join("demos").exists() {
+        println!("first-pick: setting the cell up (once, not timed): teach every block");
         sh(&mut cellhost("teach-all.yaml"))?;
-        // Meta-learns over the other nine (cached: the key is their demonstrations, the same
-        // when the cube is taught anew) and trains the cube once.
-        sh(&mut cellhost("train-one.yaml"))?;
     }
+    // Not timed: meta-learns over the other nine unless their weights are cached (the key is
+    // their demonstrations, the options and graspnet's version: a cache from an older
+    // graspnet is not used, and was once meta-trained inside the timed run), and trains the
+    // cube once.
+    println!("first-pick: Reptile's initial weights for the cell (not timed)");
+    sh(&mut cellhost("train-one.yaml"))?;
     // As on a new workspace: the plugin is compiled during this run (cellhost starts that when
     // the program starts, beside the teaching and training), not found compiled.
     let _ = std::fs::remove_dir_all(ws.join("cache/plugins"));
