@@ -85,10 +85,18 @@ pub struct Trained {
 /// A batch as tensors on `device`: its crops' patch matrices ([`patches`]) and its labels.
 pub fn tensors(device: &Device, patches: Vec<f32>, labels: &[f32]) -> (Tensor<3>, Tensor<2, Int>) {
     let n = labels.len();
-    let shape = [n, patches::ROWS, patches::COLUMNS];
-    let x = Tensor::<3>::from_data(TensorData::new(patches, shape), device);
     let y: Vec<i64> = labels.iter().map(|&l| l as i64).collect();
-    (x, Tensor::<2, Int>::from_data(TensorData::new(y, [n, 1]), device))
+    (
+        patch_tensor(device, patches),
+        Tensor::<2, Int>::from_data(TensorData::new(y, [n, 1]), device),
+    )
+}
+
+/// Patch matrices `[n, ROWS, COLUMNS]` as a tensor.
+fn patch_tensor(device: &Device, patches: Vec<f32>) -> Tensor<3> {
+    let n = patches.len() / (patches::ROWS * patches::COLUMNS);
+    let shape = [n, patches::ROWS, patches::COLUMNS];
+    Tensor::<3>::from_data(TensorData::new(patches, shape), device)
 }
 
 /// `n` samples of a stream from sample `first` on: the network's input (patch matrices) and
@@ -107,9 +115,7 @@ fn logits(model: &GraspNet, crops: &[f32], device: &Device) -> Vec<f32> {
     let device = device.clone().without_autodiff();
     let mut out = Vec::with_capacity(crops.len() / (3 * CROP * CROP));
     for chunk in crops.chunks(CHUNK * 3 * CROP * CROP) {
-        let n = chunk.len() / (3 * CROP * CROP);
-        let shape = [n, patches::ROWS, patches::COLUMNS];
-        let x = Tensor::<3>::from_data(TensorData::new(patches::of_crops(chunk), shape), &device);
+        let x = patch_tensor(&device, patches::of_crops(chunk));
         out.extend(crate::model::to_vec(model.forward_patches(x)));
     }
     out
