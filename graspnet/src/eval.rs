@@ -98,12 +98,16 @@ pub fn evaluate(
             })
             .collect::<anyhow::Result<_>>()?,
     };
-    let todo: Vec<(&Demo, Recipe, u64)> = objects
+    // Recipe, then seed, then object: a run cut short still has whole seeds of every block
+    // for the recipes it reached, which is what the table averages over.
+    let objects = &objects;
+    let todo: Vec<(&Demo, Recipe, u64)> = plan
+        .recipes
         .iter()
-        .flat_map(|d| {
-            plan.recipes
+        .flat_map(|r| {
+            plan.seeds
                 .iter()
-                .flat_map(move |r| plan.seeds.iter().map(move |s| (*d, *r, *s)))
+                .flat_map(move |s| objects.iter().map(move |d| (*d, *r, *s)))
         })
         .collect();
     let of = todo.len();
