@@ -9,7 +9,7 @@ use crate::sampler::{Sampler, Scheme, Stream};
 use crate::symmetry::Symmetry;
 use crate::train::tensors;
 use burn::nn::loss::BinaryCrossEntropyLossConfig;
-use burn::optim::{AdamConfig, GradientsParams};
+use burn::optim::AdamConfig;
 use burn::prelude::*;
 use std::time::Instant;
 
@@ -36,10 +36,9 @@ pub fn training_steps(device: &Device, steps: usize, batch: usize, warmup: usize
         let t = Instant::now();
         // The patch matrices are made on the sample thread in training; here they count.
         let (x, y) = tensors(device, patches::of_crops(&inputs), &labels);
-        let loss = bce.forward(model.forward_patches(x).reshape([batch, 1]), y);
-        let grads = GradientsParams::from_grads(loss.backward(), &model);
+        let (_, grads) =
+            crate::step::gradients(&model, x, |logits| bce.forward(logits.reshape([batch, 1]), y));
         model = optim.step(1e-3, model, grads);
-        let _ = loss.into_scalar::<f32>();
         if i >= warmup {
             times.push(t.elapsed().as_secs_f64() * 1e3);
         }

@@ -14,6 +14,7 @@
 pub mod atomic;
 pub mod demo;
 pub mod frame;
+pub mod hand_conv;
 pub mod hard;
 pub mod likeness;
 pub mod model;
@@ -24,6 +25,7 @@ pub mod reptile;
 pub mod sampler;
 pub mod scene;
 pub mod sheet;
+pub mod step;
 pub mod symmetry;
 pub mod train;
 

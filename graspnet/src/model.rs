@@ -82,6 +82,11 @@ impl GraspNet {
     /// ([`crate::patches`]): the same function as [`Self::forward`] of the crops, trained
     /// several times faster.
     pub fn forward_patches(&self, patches: Tensor<3>) -> Tensor<4> {
+        self.after_conv1(self.first_layer(patches))
+    }
+
+    /// The first layer's activations `[N, 8, 62, 62]` from crops' patch matrices.
+    pub fn first_layer(&self, patches: Tensor<3>) -> Tensor<4> {
         let [n, rows, columns] = patches.dims();
         assert_eq!(
             [rows, columns],
@@ -92,15 +97,23 @@ impl GraspNet {
         let w = self.conv1.weight.val().reshape([1, filters, rows]);
         let b = self.conv1.bias.as_ref().expect("every layer has a bias").val();
         let x = w.matmul(patches) + b.reshape([1, filters, 1]);
-        let x = x.reshape([n, filters, patches::SIDE, patches::SIDE]);
-        self.after_conv1(relu(x))
+        relu(x.reshape([n, filters, patches::SIDE, patches::SIDE]))
     }
 
     fn after_conv1(&self, x: Tensor<4>) -> Tensor<4> {
         let x = relu(self.conv2.forward(x));
         let x = relu(self.conv3.forward(x));
-        let x = relu(self.conv4.forward(x));
-        let x = self.pool.forward(x);
+        self.after_conv4(self.conv4.forward(x))
+    }
+
+    /// The strided convolutions after the first, in order.
+    pub fn middle(&self) -> [&Conv2d; 3] {
+        [&self.conv2, &self.conv3, &self.conv4]
+    }
+
+    /// Logits from conv4's output (before its ReLU).
+    pub fn after_conv4(&self, x: Tensor<4>) -> Tensor<4> {
+        let x = self.pool.forward(relu(x));
         let x = relu(self.fc1.forward(x));
         self.fc2.forward(x)
     }

@@ -15,7 +15,7 @@ use crate::recipe::Job;
 use crate::sampler::{Sampler, Scheme, Stream};
 use crate::train::{TrainError, samples, tensors};
 use burn::nn::loss::BinaryCrossEntropyLossConfig;
-use burn::optim::{AdamConfig, GradientsParams};
+use burn::optim::AdamConfig;
 use burn::prelude::*;
 use rand::SeedableRng;
 use rand::seq::index::sample;
@@ -103,8 +103,9 @@ pub fn meta_train(
                 draws[task] += 1;
                 let (inputs, labels) = samples(&samplers[task], Stream::Train, first, opts.inner_batch);
                 let (x, y) = tensors(device, inputs, &labels);
-                let loss = bce.forward(model.forward_patches(x).reshape([opts.inner_batch, 1]), y);
-                let value = loss.clone().into_scalar::<f32>();
+                let (value, grads) = crate::step::gradients(&model, x, |logits| {
+                    bce.forward(logits.reshape([opts.inner_batch, 1]), y)
+                });
                 if !value.is_finite() {
                     return Err(TrainError::Diverged {
                         iteration: outer,
@@ -112,7 +113,6 @@ pub fn meta_train(
                     });
                 }
                 loss_sum += value;
-                let grads = GradientsParams::from_grads(loss.backward(), &model);
                 model = optim.step(opts.lr, model, grads);
             }
             for (d, (w, p)) in delta.iter_mut().zip(model.flat().iter().zip(&phi)) {

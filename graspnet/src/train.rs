@@ -5,7 +5,7 @@ use crate::model::{CROP, GraspNet};
 use crate::patches;
 use crate::sampler::{Sampler, Stream};
 use burn::nn::loss::BinaryCrossEntropyLossConfig;
-use burn::optim::{AdamConfig, GradientsParams};
+use burn::optim::AdamConfig;
 use burn::prelude::*;
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -233,16 +233,15 @@ pub fn train(
                 }
                 let (inputs, labels) = rx.recv().expect("the sample thread runs as long as training");
                 let (x, y) = tensors(device, inputs, &labels);
-                let logits = model.forward_patches(x).reshape([opts.batch, 1]);
-                let loss = bce.forward(logits, y);
-                let value = loss.clone().into_scalar::<f32>();
+                let (value, grads) = crate::step::gradients(&model, x, |logits| {
+                    bce.forward(logits.reshape([opts.batch, 1]), y)
+                });
                 if !value.is_finite() {
                     return Err(TrainError::Diverged {
                         iteration: it,
                         loss: value,
                     });
                 }
-                let grads = GradientsParams::from_grads(loss.backward(), &model);
                 model = optim.step(opts.lr, model, grads);
                 final_loss = value;
                 observe(Progress::Step {

@@ -1,5 +1,5 @@
-//! burn's backward pass through GraspNet, as training runs it (the first layer as a product
-//! with the crops' patch matrices), agrees with finite differences of the network as it is
+//! The training step's gradients (graspnet::step: the first layer as a product with the
+//! crops' patch matrices in burn, conv2..conv4 by hand) agree with finite differences of the network as it is
 //! exported (the first layer a convolution of the crops). The loss is linear in the logits (sum
 //! of logit times +-1), so the gradients are large enough for f32 central differences to
 //! resolve; BCE's own derivative is burn's, tested upstream.
@@ -27,22 +27,17 @@ fn gradients_match_finite_differences() {
     device.seed(11);
     let model = GraspNet::new(&device);
     let (x, y) = tensors(&device, patches::of_crops(&crops), &labels);
-    let grads = (model.forward_patches(x).reshape([2, 1]) * signs(&y))
-        .sum()
-        .backward();
+    let (_, grads) =
+        graspnet::step::gradients(&model, x, |logits| (logits.reshape([2, 1]) * signs(&y)).sum());
+    let bias = |c: &burn::nn::conv::Conv2d| c.bias.as_ref().unwrap().id;
     let analytic: Vec<f32> = [
-        model.conv1.weight.val().grad(&grads).unwrap().into_data(),
-        model.conv4.weight.val().grad(&grads).unwrap().into_data(),
-        model
-            .fc1
-            .bias
-            .as_ref()
-            .unwrap()
-            .val()
-            .grad(&grads)
-            .unwrap()
-            .into_data(),
-        model.fc2.weight.val().grad(&grads).unwrap().into_data(),
+        grads.get::<4>(model.conv1.weight.id).unwrap().into_data(),
+        grads.get::<4>(model.conv2.weight.id).unwrap().into_data(),
+        grads.get::<1>(bias(&model.conv2)).unwrap().into_data(),
+        grads.get::<4>(model.conv3.weight.id).unwrap().into_data(),
+        grads.get::<4>(model.conv4.weight.id).unwrap().into_data(),
+        grads.get::<1>(bias(&model.fc1)).unwrap().into_data(),
+        grads.get::<4>(model.fc2.weight.id).unwrap().into_data(),
     ]
     .into_iter()
     .flat_map(|d| d.convert::<f32>().try_to_vec::<f32>().unwrap())
@@ -62,7 +57,15 @@ fn gradients_match_finite_differences() {
     let offsets = {
         let sizes = [600, 8, 1600, 8, 3200, 16, 6400, 16, 256, 16, 16, 1];
         let start = |k: usize| sizes[..k].iter().sum::<usize>();
-        [(start(0), 600), (start(6), 6400), (start(9), 16), (start(10), 16)]
+        [
+            (start(0), 600),
+            (start(2), 1600),
+            (start(3), 8),
+            (start(4), 3200),
+            (start(6), 6400),
+            (start(9), 16),
+            (start(10), 16),
+        ]
     };
     let mut k = 0;
     let mut worst = 0.0f64;
@@ -87,4 +90,55 @@ fn gradients_match_finite_differences() {
         k += len;
     }
     println!("{checked} gradient entries, worst relative error {worst:.4}");
+}
+
+#[test]
+fn the_step_gives_the_gradients_of_burns_backward_pass() {
+    let (target, others) = common::split("red_cube");
+    let others: Vec<_> = others.iter().map(|d| &d.frame).collect();
+    let s = Sampler::new(&target.frame, others, Symmetry::none(), Scheme::Multi, 3);
+    let (crops, labels) = s.batch(Stream::Train, 0, 16);
+    let device = Device::flex().autodiff();
+    device.seed(5);
+    let model = GraspNet::new(&device);
+    let bce = burn::nn::loss::BinaryCrossEntropyLossConfig::new()
+        .with_logits(true)
+        .init(&device);
+    let (x, y) = tensors(&device, patches::of_crops(&crops), &labels);
+    let (value, ours) = graspnet::step::gradients(&model, x.clone(), |logits| {
+        bce.forward(logits.reshape([16, 1]), y.clone())
+    });
+    let loss = bce.forward(model.forward_patches(x).reshape([16, 1]), y);
+    assert!((value - loss.clone().into_scalar::<f32>()).abs() < 1e-5);
+    let burns = burn::optim::GradientsParams::from_grads(loss.backward(), &model);
+    assert_eq!(ours.len(), burns.len(), "a gradient for every parameter");
+    let flat = |d: TensorData| d.convert::<f32>().try_to_vec::<f32>().unwrap();
+    for p in [
+        &model.conv1,
+        &model.conv2,
+        &model.conv3,
+        &model.conv4,
+        &model.fc1,
+        &model.fc2,
+    ] {
+        let b = p.bias.as_ref().unwrap().id;
+        for (got, want) in [
+            (
+                flat(ours.get::<4>(p.weight.id).unwrap().into_data()),
+                flat(burns.get::<4>(p.weight.id).unwrap().into_data()),
+            ),
+            (
+                flat(ours.get::<1>(b).unwrap().into_data()),
+                flat(burns.get::<1>(b).unwrap().into_data()),
+            ),
+        ] {
+            let scale = want.iter().fold(0f32, |m, v| m.max(v.abs())).max(1e-6);
+            let worst = got
+                .iter()
+                .zip(&want)
+                .map(|(a, b)| (a - b).abs())
+                .fold(0f32, f32::max);
+            assert!(worst <= 1e-4 * scale.max(1.0), "off by {worst} (largest {scale})");
+        }
+    }
 }
