@@ -1,5 +1,6 @@
 //! One training step's loss and gradients, with conv2..conv4 run by hand
 //! ([`crate::hand_conv`]): burn-flex's backward pass through them is most of a step's time.
+//! On another device (a GPU) the step is burn's own backward pass.
 //!
 //! The step cuts burn's graph twice. The first layer runs in burn, from the crops' patch
 //! matrices; conv2..conv4 run by hand on its activations; conv4's output becomes a leaf, and
@@ -40,6 +41,12 @@ pub fn gradients(
     loss: impl FnOnce(Tensor<4>) -> Tensor<1>,
 ) -> (f32, GradientsParams) {
     let device = patches.device();
+    if device != Device::flex() {
+        // On a GPU the activations stay where they are: burn's own backward pass.
+        let l = loss(model.forward_patches(patches));
+        let value = l.clone().into_scalar::<f32>();
+        return (value, GradientsParams::from_grads(l.backward(), model));
+    }
     let inner = device.clone().without_autodiff();
     let h1 = model.first_layer(patches);
     let [n, c1, side1, _] = h1.dims();
