@@ -64,6 +64,11 @@ pub fn run(root: &Path) -> anyhow::Result<()> {
     report(single, torch_512);
 
     println!("\nreptile fine-tune, 200 x 64, from cached meta-weights ({TARGET}):");
+    // Timed from scratch: a cache left by an earlier build would time nothing.
+    let cache = out.join("cache");
+    if cache.exists() {
+        std::fs::remove_dir_all(&cache)?;
+    }
     let start = Instant::now();
     sh(Command::new(&graspnet)
         .args(["meta", "--object", TARGET])
@@ -73,7 +78,7 @@ pub fn run(root: &Path) -> anyhow::Result<()> {
         .arg(&out)
         .stdout(Stdio::null()))?;
     println!(
-        "  meta-training (once per set of demos; cached): {:.1} s",
+        "  meta-training (once per set of demos, then cached): {:.1} s",
         start.elapsed().as_secs_f64()
     );
     let finetune = recipe_wall(&graspnet, &demos, &out, "reptile")?;
