@@ -151,6 +151,56 @@ impl Workspace {
         path
     }
 
+    /// Teaches `object` by the simulator's operator (a one-step program), or fails the test.
+    pub fn teach(&self, sim: &Sim, object: &str) {
+        let steps = format!("  - {{call: teach, with: {{object: {object}, by: sim_operator}}}}\n");
+        let done = run(cellhost_run(
+            &self.program(&format!("teach-{object}"), &steps),
+            sim,
+            &[],
+        ));
+        assert!(done.status.success(), "teaching {object} failed:\n{}", done.log);
+    }
+
+    /// `cellhost eval scenes` for a taught `object`: `count` held-out scenes in
+    /// `scenes/<object>`, or fails the test.
+    pub fn record_scenes(&self, sim: &Sim, object: &str, count: usize) -> PathBuf {
+        let recorded = run({
+            let mut c = Command::new(bin("cellhost"));
+            c.args([
+                "eval",
+                "scenes",
+                "--object",
+                object,
+                "--count",
+                &count.to_string(),
+            ])
+            .arg("--workspace")
+            .arg(self.path())
+            .args(["--connect", &sim.endpoint]);
+            c
+        });
+        assert!(recorded.status.success(), "{}", recorded.log);
+        self.path().join("scenes").join(object)
+    }
+
+    /// `cellhost eval detect` of `model` on the scenes of `object`, answers into `json`.
+    pub fn detect(&self, object: &str, model: &Path, json: &Path) -> std::process::Output {
+        Command::new(bin("cellhost"))
+            .args(["eval", "detect"])
+            .arg(self.path().join("scenes").join(object))
+            .arg("--model")
+            .arg(model)
+            .arg("--demo")
+            .arg(self.path().join("demos").join(object))
+            .arg("--plugin")
+            .arg(root().join("target/wasm32-wasip2/release/vision_grasp.wasm"))
+            .arg("--json")
+            .arg(json)
+            .output()
+            .expect("cellhost eval detect runs")
+    }
+
     /// The newest report folder.
     pub fn last_report(&self) -> PathBuf {
         let mut dirs: Vec<PathBuf> = std::fs::read_dir(self.path().join("reports"))

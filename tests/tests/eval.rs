@@ -2,30 +2,15 @@
 //! and the grasp-success episodes are computed from it, so that a model that knows nothing
 //! scores nothing.
 
-use e2e::{Sim, Workspace, bin, cellhost_run, root, run};
+use e2e::{Sim, Workspace, bin};
 use std::process::Command;
 
 #[test]
 fn scenes_and_episodes_are_judged_by_the_truth_and_an_untrained_model_scores_nothing() {
     let sim = Sim::start("lockstep");
     let ws = Workspace::new();
-    let teach = ws.program(
-        "teach-cube",
-        "  - {call: teach, with: {object: red_cube, by: sim_operator}}\n",
-    );
-    let done = run(cellhost_run(&teach, &sim, &[]));
-    assert!(done.status.success(), "teaching failed:\n{}", done.log);
-
-    let recorded = run({
-        let mut c = Command::new(bin("cellhost"));
-        c.args(["eval", "scenes", "--object", "red_cube", "--count", "4"])
-            .arg("--workspace")
-            .arg(ws.path())
-            .args(["--connect", &sim.endpoint]);
-        c
-    });
-    assert!(recorded.status.success(), "{}", recorded.log);
-    let dir = ws.path().join("scenes/red_cube");
+    ws.teach(&sim, "red_cube");
+    let dir = ws.record_scenes(&sim, "red_cube", 4);
     let scenes = graspnet::scene::load(&dir).unwrap();
     assert_eq!(scenes.len(), 4);
     let twin = sim.cell.block("red_cube").unwrap().lookalike.clone().unwrap();
@@ -52,19 +37,7 @@ fn scenes_and_episodes_are_judged_by_the_truth_and_an_untrained_model_scores_not
         .unwrap();
     assert!(exported.status.success(), "{exported:?}");
     let json = ws.path().join("detect.jsonl");
-    let detect = Command::new(bin("cellhost"))
-        .args(["eval", "detect"])
-        .arg(&dir)
-        .arg("--model")
-        .arg(&model)
-        .arg("--demo")
-        .arg(ws.path().join("demos/red_cube"))
-        .arg("--plugin")
-        .arg(root().join("target/wasm32-wasip2/release/vision_grasp.wasm"))
-        .arg("--json")
-        .arg(&json)
-        .output()
-        .unwrap();
+    let detect = ws.detect("red_cube", &model, &json);
     let out = String::from_utf8_lossy(&detect.stdout);
     assert_eq!(detect.status.code(), Some(2), "not all right, exit 2:\n{out}");
     assert!(out.contains("0/4 right"), "{out}");

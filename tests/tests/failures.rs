@@ -9,12 +9,7 @@ use std::time::{Duration, Instant};
 /// Teaches the green triangle and writes a program that shuffles the table and picks it with
 /// the classical plugin, which needs no training: these tests are about the cell, not the model.
 fn taught_pick(sim: &Sim, ws: &Workspace) -> PathBuf {
-    let teach = ws.program(
-        "teach",
-        "  - {call: teach, with: {object: green_triangle, by: sim_operator}}\n",
-    );
-    let done = run(cellhost_run(&teach, sim, &[]));
-    assert!(done.status.success(), "teaching failed:\n{}", done.log);
+    ws.teach(sim, "green_triangle");
     ws.program(
         "pick",
         "  - {call: sim_shuffle, with: {object: green_triangle, seed: 3}}\n  - {call: pick, with: {object: green_triangle, plugin: template-match, timeout_s: 120}}\n",
@@ -210,12 +205,7 @@ fn ctrl_c_stops_the_arm_and_ends_the_run_with_a_report() {
 fn a_plugin_that_fails_mid_servo_stops_the_arm_and_fails_the_step() {
     let sim = Sim::start("lockstep");
     let ws = Workspace::new();
-    let teach = ws.program(
-        "teach",
-        "  - {call: teach, with: {object: teal_pentagon, by: sim_operator}}\n",
-    );
-    let done = run(cellhost_run(&teach, &sim, &[]));
-    assert!(done.status.success(), "teaching failed:\n{}", done.log);
+    ws.teach(&sim, "teal_pentagon");
     // A plugin that misbehaves on request, in the place of the template matcher.
     let plugins = ws.path().join("plugins");
     std::fs::create_dir_all(&plugins).unwrap();

@@ -3,28 +3,16 @@
 //! the orange cross where the paper's labels alone answer on its arms, its shadows and the
 //! table (docs/graspnet.md, "Hard negatives").
 
-use e2e::{Sim, Workspace, bin, cellhost_run, root, run};
+use e2e::{Sim, Workspace, bin, root};
 use std::path::Path;
 use std::process::Command;
 
 const SCENES: usize = 16;
 
 /// First answers right (within 8 px of the aim, at the right turn) out of `SCENES`.
-fn right_answers(ws: &Path, model: &Path) -> usize {
+fn right_answers(ws: &Workspace, model: &Path) -> usize {
     let json = model.with_extension("detect.jsonl");
-    let detect = Command::new(bin("cellhost"))
-        .args(["eval", "detect"])
-        .arg(ws.join("scenes/orange_cross"))
-        .arg("--model")
-        .arg(model)
-        .arg("--demo")
-        .arg(ws.join("demos/orange_cross"))
-        .arg("--plugin")
-        .arg(root().join("target/wasm32-wasip2/release/vision_grasp.wasm"))
-        .arg("--json")
-        .arg(&json)
-        .output()
-        .unwrap();
+    let detect = ws.detect("orange_cross", model, &json);
     // Exit 2 says "not all right"; anything else is a failure of the harness itself.
     assert!(matches!(detect.status.code(), Some(0 | 2)), "{detect:?}");
     let lines: Vec<serde_json::Value> = std::fs::read_to_string(&json)
@@ -77,27 +65,13 @@ fn hard_negatives_find_the_cross_in_held_out_scenes_where_the_papers_labels_miss
             std::fs::copy(from.join(f), to.join(f)).unwrap();
         }
     }
-    let teach = ws.program(
-        "teach-cross",
-        "  - {call: teach, with: {object: orange_cross, by: sim_operator}}\n",
-    );
-    let done = run(cellhost_run(&teach, &sim, &[]));
-    assert!(done.status.success(), "teaching failed:\n{}", done.log);
-    let recorded = run({
-        let mut c = Command::new(bin("cellhost"));
-        c.args(["eval", "scenes", "--object", "orange_cross"])
-            .args(["--count", &SCENES.to_string()])
-            .arg("--workspace")
-            .arg(ws.path())
-            .args(["--connect", &sim.endpoint]);
-        c
-    });
-    assert!(recorded.status.success(), "{}", recorded.log);
+    ws.teach(&sim, "orange_cross");
+    ws.record_scenes(&sim, "orange_cross", SCENES);
     drop(sim);
 
     // Same seed (0), same data, same iterations: only the mining differs.
-    let plain = right_answers(ws.path(), &train(ws.path(), "plain", &["--no-hard-negatives"]));
-    let hard = right_answers(ws.path(), &train(ws.path(), "hard", &[]));
+    let plain = right_answers(&ws, &train(ws.path(), "plain", &["--no-hard-negatives"]));
+    let hard = right_answers(&ws, &train(ws.path(), "hard", &[]));
     eprintln!("held-out first answers right: {hard}/{SCENES} hard negatives, {plain}/{SCENES} without");
     // Measured on this cell: 15 of 16 against 7 (40 scenes: 38 against 17).
     assert!(
