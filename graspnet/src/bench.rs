@@ -4,11 +4,8 @@
 
 use crate::demo::Demo;
 use crate::model::{CROP, GraspNet};
-use crate::patches;
 use crate::sampler::{Sampler, Scheme, Stream};
 use crate::symmetry::Symmetry;
-use crate::train::tensors;
-use burn::nn::loss::BinaryCrossEntropyLossConfig;
 use burn::optim::AdamConfig;
 use burn::prelude::*;
 use std::time::Instant;
@@ -22,7 +19,6 @@ pub fn training_steps(device: &Device, steps: usize, batch: usize, warmup: usize
     device.seed(0);
     let mut model = GraspNet::new(device);
     let mut optim = AdamConfig::new().with_epsilon(1e-8).init();
-    let bce = BinaryCrossEntropyLossConfig::new().with_logits(true).init(device);
     let inputs: Vec<f32> = (0..batch * 3 * CROP * CROP)
         .map(|i| ((i * 7919) % 4000) as f32 / 1000.0 - 2.0)
         .collect();
@@ -34,10 +30,7 @@ pub fn training_steps(device: &Device, steps: usize, batch: usize, warmup: usize
             start = Instant::now();
         }
         let t = Instant::now();
-        // The patch matrices are made on the sample thread in training; here they count.
-        let (x, y) = tensors(device, patches::of_crops(&inputs), &labels);
-        let (_, grads) =
-            crate::step::gradients(&model, x, |logits| bce.forward(logits.reshape([batch, 1]), y));
+        let (_, grads) = crate::step::gradients(&model, &inputs, crate::hand_net::bce(&labels));
         model = optim.step(1e-3, model, grads);
         if i >= warmup {
             times.push(t.elapsed().as_secs_f64() * 1e3);
@@ -52,12 +45,10 @@ pub fn training_steps(device: &Device, steps: usize, batch: usize, warmup: usize
 }
 
 /// What a training iteration costs besides its step, on a real demonstration: drawing a batch
-/// of crops (the multi scheme), laying out their patch matrices (both on the sample thread),
-/// and one mining of hard negatives (three per 512 iterations). Median milliseconds.
+/// of crops (the multi scheme, on the sample thread) and one mining of hard negatives (three per 512 iterations). Median milliseconds.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct IterationParts {
     pub sample_ms: f64,
-    pub patches_ms: f64,
     pub mining_ms: f64,
 }
 
@@ -69,20 +60,12 @@ pub fn iteration_parts(target: &Demo, others: &[Demo], batch: usize, device: &De
         draw += 1;
         sampler.batch(Stream::Train, draw * batch as u64, batch);
     });
-    let (crops, _) = sampler.batch(Stream::Train, 0, batch);
-    let patches_ms = median_ms(10, || {
-        patches::of_crops(&crops);
-    });
     device.seed(0);
     let model = GraspNet::new(device);
     let mining_ms = median_ms(3, || {
         crate::hard::mine(&model, &sampler, device);
     });
-    IterationParts {
-        sample_ms,
-        patches_ms,
-        mining_ms,
-    }
+    IterationParts { sample_ms, mining_ms }
 }
 
 /// Median of `runs` timed runs after one untimed.

@@ -6,8 +6,6 @@
 //! laid out as one row per kernel tap (im2col), and the layer and both its gradients are
 //! matrix products with those rows (matrixmultiply, one sample per rayon task).
 
-use rayon::prelude::*;
-
 /// The convolution's shape: square inputs and kernel, no padding, no groups.
 #[derive(Debug, Clone, Copy)]
 pub struct Conv {
@@ -27,8 +25,16 @@ impl Conv {
         self.c_in * self.kernel * self.kernel
     }
 
-    fn input(&self) -> usize {
+    pub fn input_len(&self) -> usize {
         self.c_in * self.side * self.side
+    }
+
+    pub fn output_len(&self) -> usize {
+        self.c_out * self.plane()
+    }
+
+    pub fn weight_len(&self) -> usize {
+        self.c_out * self.taps()
     }
 
     fn plane(&self) -> usize {
@@ -102,12 +108,48 @@ impl Conv {
         }
     }
 
-    fn scratch(&self) -> (Vec<f32>, Vec<f32>) {
+    /// One sample's output `y` `[c_out, o, o]` (before any activation) for its input `x`
+    /// `[c_in, side, side]`, weights `w` `[c_out, c_in, k, k]` and bias `[c_out]`, all
+    /// row-major. Leaves the input's tap rows in `cols`, for the gradients.
+    pub fn forward(&self, x: &[f32], w: &[f32], bias: &[f32], s: &mut Scratch, y: &mut [f32]) {
+        let plane = self.plane();
+        self.im2col(x, &mut s.phased, &mut s.cols);
+        matmul([self.c_out, self.taps(), plane], (w, false), (&s.cols, false), y);
+        for (row, bv) in y.chunks_exact_mut(plane).zip(bias) {
+            row.iter_mut().for_each(|v| *v += bv);
+        }
+    }
+
+    /// The weight and bias gradients `dw`, `db` of one sample, from the output's gradient `dy`
+    /// and the tap rows [`Self::forward`] left in `s`.
+    pub fn weight_gradient(&self, s: &Scratch, dy: &[f32], dw: &mut [f32], db: &mut [f32]) {
+        let plane = self.plane();
+        matmul([self.c_out, plane, self.taps()], (dy, false), (&s.cols, true), dw);
+        for (d, row) in db.iter_mut().zip(dy.chunks_exact(plane)) {
+            *d = row.iter().sum();
+        }
+    }
+
+    /// The input's gradient `dx` `[c_in, side, side]` of one sample.
+    pub fn input_gradient(&self, w: &[f32], dy: &[f32], s: &mut Scratch, dx: &mut [f32]) {
+        let plane = self.plane();
+        matmul(
+            [self.taps(), self.c_out, plane],
+            (w, true),
+            (dy, false),
+            &mut s.dcols,
+        );
+        self.col2im(&s.dcols, &mut s.phased, dx);
+    }
+
+    pub fn scratch(&self) -> Scratch {
         let ph = self.phase_side();
-        (
-            vec![0f32; self.c_in * self.stride * self.stride * ph * ph],
-            vec![0f32; self.taps() * self.plane()],
-        )
+        let cols = self.taps() * self.plane();
+        Scratch {
+            phased: vec![0f32; self.c_in * self.stride * self.stride * ph * ph],
+            cols: vec![0f32; cols],
+            dcols: vec![0f32; cols],
+        }
     }
 }
 
@@ -142,62 +184,12 @@ fn matmul([m, k, n]: [usize; 3], (a, a_t): (&[f32], bool), (b, b_t): (&[f32], bo
     }
 }
 
-/// The layer's output `[n, c_out, o, o]` for inputs `x` `[n, c_in, side, side]`, weights `w`
-/// `[c_out, c_in, k, k]` and bias `[c_out]`, all row-major.
-pub fn forward(conv: &Conv, n: usize, x: &[f32], w: &[f32], bias: &[f32]) -> Vec<f32> {
-    let (input, plane, taps) = (conv.input(), conv.plane(), conv.taps());
-    assert_eq!(x.len(), n * input, "x");
-    assert_eq!(w.len(), conv.c_out * taps, "w");
-    assert_eq!(bias.len(), conv.c_out, "bias");
-    let mut y = vec![0f32; n * conv.c_out * plane];
-    y.par_chunks_mut(conv.c_out * plane)
-        .enumerate()
-        // Scratch once per worker: fresh buffers per sample cost more in page faults than
-        // the arithmetic.
-        .for_each_init(
-            || conv.scratch(),
-            |(phased, cols), (b, yb)| {
-                conv.im2col(&x[b * input..(b + 1) * input], phased, cols);
-                matmul([conv.c_out, taps, plane], (w, false), (cols, false), yb);
-                for (row, bv) in yb.chunks_exact_mut(plane).zip(bias) {
-                    row.iter_mut().for_each(|v| *v += bv);
-                }
-            },
-        );
-    y
-}
-
-/// `(dx, dw)` for inputs `x`, weights `w` and the output's gradient `dy` `[n, c_out, o, o]`.
-/// Deterministic: the weight gradient is summed over samples in their order.
-pub fn backward(conv: &Conv, n: usize, x: &[f32], w: &[f32], dy: &[f32]) -> (Vec<f32>, Vec<f32>) {
-    let (input, plane, taps) = (conv.input(), conv.plane(), conv.taps());
-    assert_eq!(x.len(), n * input, "x");
-    assert_eq!(w.len(), conv.c_out * taps, "w");
-    assert_eq!(dy.len(), n * conv.c_out * plane, "dy");
-    let mut dx = vec![0f32; n * input];
-    let per_sample: Vec<Vec<f32>> = dx
-        .par_chunks_mut(input)
-        .enumerate()
-        .map_init(
-            || (conv.scratch(), vec![0f32; taps * plane]),
-            |((phased, cols), dcols), (b, dxb)| {
-                let dyb = &dy[b * conv.c_out * plane..(b + 1) * conv.c_out * plane];
-                conv.im2col(&x[b * input..(b + 1) * input], phased, cols);
-                let mut dw = vec![0f32; conv.c_out * taps];
-                matmul([conv.c_out, plane, taps], (dyb, false), (cols, true), &mut dw);
-                matmul([taps, conv.c_out, plane], (w, true), (dyb, false), dcols);
-                conv.col2im(dcols, phased, dxb);
-                dw
-            },
-        )
-        .collect();
-    let mut dw = vec![0f32; conv.c_out * taps];
-    for p in &per_sample {
-        for (a, b) in dw.iter_mut().zip(p) {
-            *a += b;
-        }
-    }
-    (dx, dw)
+/// One layer's working memory for one sample at a time: kept per worker, since fresh buffers
+/// per sample cost more in page faults than the arithmetic.
+pub struct Scratch {
+    phased: Vec<f32>,
+    cols: Vec<f32>,
+    dcols: Vec<f32>,
 }
 
 #[cfg(test)]
@@ -230,13 +222,41 @@ mod tests {
         let bias = Tensor::<1>::from_data(TensorData::new(bv.clone(), [4]), &device);
         let g = Tensor::<4>::from_data(TensorData::new(gv.clone(), [n, 4, o, o]), &device);
         let options = burn::tensor::ops::ConvOptions::new([2, 2], [0, 0], [1, 1], 1);
-        let y = burn::tensor::module::conv2d(x.clone(), w.clone(), Some(bias), options);
-        let grads = (y.clone() * g).sum().backward();
+        let y_burn = burn::tensor::module::conv2d(x.clone(), w.clone(), Some(bias), options);
+        let grads = (y_burn.clone() * g).sum().backward();
         let flat =
             |t: Tensor<4>| -> Vec<f32> { t.into_data().convert::<f32>().try_into_vec::<f32>().unwrap() };
-        let (dx, dw) = backward(&conv, n, &xv, &wv, &gv);
+        // One sample at a time, as training runs it; the weight gradient summed over them.
+        let mut s = conv.scratch();
+        let (mut y, mut dx) = (
+            vec![0f32; n * conv.output_len()],
+            vec![0f32; n * conv.input_len()],
+        );
+        let mut dw = vec![0f32; conv.weight_len()];
+        for b in 0..n {
+            let (xb, gb) = (
+                &xv[b * conv.input_len()..(b + 1) * conv.input_len()],
+                &gv[b * conv.output_len()..(b + 1) * conv.output_len()],
+            );
+            conv.forward(
+                xb,
+                &wv,
+                &bv,
+                &mut s,
+                &mut y[b * conv.output_len()..(b + 1) * conv.output_len()],
+            );
+            let (mut dwb, mut db) = (vec![0f32; conv.weight_len()], vec![0f32; 4]);
+            conv.weight_gradient(&s, gb, &mut dwb, &mut db);
+            dw.iter_mut().zip(&dwb).for_each(|(a, b)| *a += b);
+            conv.input_gradient(
+                &wv,
+                gb,
+                &mut s,
+                &mut dx[b * conv.input_len()..(b + 1) * conv.input_len()],
+            );
+        }
         for (name, got, want) in [
-            ("y", forward(&conv, n, &xv, &wv, &bv), flat(y)),
+            ("y", y, flat(y_burn)),
             ("dx", dx, flat(x.grad(&grads).unwrap())),
             ("dw", dw, flat(w.grad(&grads).unwrap())),
         ] {

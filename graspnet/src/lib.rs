@@ -5,8 +5,8 @@
 //!   [`sampler`]: the training and test samples; [`hard`]: hard negatives mined while training;
 //!   [`sheet`]: a contact sheet of them
 //! - [`symmetry`]: rotations under which the object looks the same
-//! - [`model`]: the network; [`patches`]: its first layer as a matrix product, for training;
-//!   [`train`], [`reptile`]: the recipes
+//! - [`model`]: the network; [`hand_net`], [`hand_conv`], [`step`]: its training step on the
+//!   CPU, by hand; [`train`], [`reptile`]: the recipes
 //! - [`export`]: ONNX with metadata, checked against tract; [`card`]: the model card
 //! - [`eval`]: the paper's evaluation protocol; [`plot`]: curves and activation overlays
 //! - [`scene`]: held-out scenes rendered by the simulator, with ground truth
@@ -15,10 +15,10 @@ pub mod atomic;
 pub mod demo;
 pub mod frame;
 pub mod hand_conv;
+pub mod hand_net;
 pub mod hard;
 pub mod likeness;
 pub mod model;
-pub mod patches;
 pub mod recipe;
 pub mod relight;
 pub mod reptile;

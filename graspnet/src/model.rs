@@ -8,7 +8,6 @@
 //! the pool to 1x1; a 640x480 frame to a 33x23 activation map. Every output cell sees a
 //! 125x125 receptive field; cell (i, j) is centred on input pixel (16 j + 62, 16 i + 62).
 
-use crate::patches;
 use burn::nn::conv::{Conv2d, Conv2dConfig};
 use burn::nn::pool::{AvgPool2d, AvgPool2dConfig};
 use burn::prelude::*;
@@ -75,47 +74,21 @@ impl GraspNet {
 
     /// Logits: `[N, 1, map_h, map_w]` for normalised input `[N, 3, H, W]`.
     pub fn forward(&self, x: Tensor<4>) -> Tensor<4> {
-        self.after_conv1(relu(self.conv1.forward(x)))
-    }
-
-    /// Logits `[N, 1, 1, 1]` for crops given as their patch matrices `[N, ROWS, COLUMNS]`
-    /// ([`crate::patches`]): the same function as [`Self::forward`] of the crops, trained
-    /// several times faster.
-    pub fn forward_patches(&self, patches: Tensor<3>) -> Tensor<4> {
-        self.after_conv1(self.first_layer(patches))
-    }
-
-    /// The first layer's activations `[N, 8, 62, 62]` from crops' patch matrices.
-    pub fn first_layer(&self, patches: Tensor<3>) -> Tensor<4> {
-        let [n, rows, columns] = patches.dims();
-        assert_eq!(
-            [rows, columns],
-            [patches::ROWS, patches::COLUMNS],
-            "crop patch matrices"
-        );
-        let filters = self.conv1.weight.dims()[0];
-        let w = self.conv1.weight.val().reshape([1, filters, rows]);
-        let b = self.conv1.bias.as_ref().expect("every layer has a bias").val();
-        let x = w.matmul(patches) + b.reshape([1, filters, 1]);
-        relu(x.reshape([n, filters, patches::SIDE, patches::SIDE]))
-    }
-
-    fn after_conv1(&self, x: Tensor<4>) -> Tensor<4> {
+        let x = relu(self.conv1.forward(x));
         let x = relu(self.conv2.forward(x));
         let x = relu(self.conv3.forward(x));
-        self.after_conv4(self.conv4.forward(x))
-    }
-
-    /// The strided convolutions after the first, in order.
-    pub fn middle(&self) -> [&Conv2d; 3] {
-        [&self.conv2, &self.conv3, &self.conv4]
-    }
-
-    /// Logits from conv4's output (before its ReLU).
-    pub fn after_conv4(&self, x: Tensor<4>) -> Tensor<4> {
-        let x = self.pool.forward(relu(x));
+        let x = self.pool.forward(relu(self.conv4.forward(x)));
         let x = relu(self.fc1.forward(x));
         self.fc2.forward(x)
+    }
+
+    pub fn device(&self) -> Device {
+        self.conv1.weight.val().device()
+    }
+
+    /// Every layer with parameters, in [`Self::flat`]'s order.
+    pub fn convolutions(&self) -> [&Conv2d; 6] {
+        self.layers().map(|(_, c)| c)
     }
 
     fn layers(&self) -> [(&'static str, &Conv2d); 6] {
@@ -249,7 +222,7 @@ mod tests {
     }
 
     #[test]
-    fn patches_give_what_the_convolution_gives() {
+    fn the_network_by_hand_is_burns() {
         let d = Device::flex();
         d.seed(3);
         let net = GraspNet::new(&d);
@@ -257,12 +230,11 @@ mod tests {
             .map(|i| ((i * 7919) % 4001) as f32 / 1000.0 - 2.0)
             .collect();
         let x = Tensor::<4>::from_data(TensorData::new(crops.clone(), [3, 3, CROP, CROP]), &d);
-        let p = TensorData::new(patches::of_crops(&crops), [3, patches::ROWS, patches::COLUMNS]);
-        let by_conv = to_vec(net.forward(x));
-        let by_patches = to_vec(net.forward_patches(Tensor::from_data(p, &d)));
-        assert_eq!(by_patches.len(), 3);
-        for (a, b) in by_conv.iter().zip(&by_patches) {
-            assert!((a - b).abs() < 1e-4, "convolution {a}, patches {b}");
+        let by_burn = to_vec(net.forward(x));
+        let by_hand = crate::hand_net::logits(&net.flat(), &crops);
+        assert_eq!(by_hand.len(), 3);
+        for (a, b) in by_burn.iter().zip(&by_hand) {
+            assert!((a - b).abs() < 1e-4, "burn {a}, by hand {b}");
         }
     }
 

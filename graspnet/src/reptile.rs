@@ -10,11 +10,11 @@
 //! Meta-learned weights are cached, keyed by the demonstrations used and the options.
 
 use crate::demo::{Demo, hex};
+use crate::hand_net::bce;
 use crate::model::GraspNet;
 use crate::recipe::Job;
 use crate::sampler::{Sampler, Scheme, Stream};
-use crate::train::{TrainError, samples, tensors};
-use burn::nn::loss::BinaryCrossEntropyLossConfig;
+use crate::train::{TrainError, samples};
 use burn::optim::AdamConfig;
 use burn::prelude::*;
 use rand::SeedableRng;
@@ -86,7 +86,6 @@ pub fn meta_train(
     let mut model = GraspNet::new(device);
     let mut phi = model.flat();
     let mut optim = AdamConfig::new().with_beta_1(0.0).with_epsilon(1e-8).init();
-    let bce = BinaryCrossEntropyLossConfig::new().with_logits(true).init(device);
     let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x6d65_7461);
     let mut draws = vec![0u64; tasks.len()];
     for outer in 0..opts.outer_iterations {
@@ -102,10 +101,7 @@ pub fn meta_train(
                 let first = draws[task] * opts.inner_batch as u64;
                 draws[task] += 1;
                 let (inputs, labels) = samples(&samplers[task], Stream::Train, first, opts.inner_batch);
-                let (x, y) = tensors(device, inputs, &labels);
-                let (value, grads) = crate::step::gradients(&model, x, |logits| {
-                    bce.forward(logits.reshape([opts.inner_batch, 1]), y)
-                });
+                let (value, grads) = crate::step::gradients(&model, &inputs, bce(&labels));
                 if !value.is_finite() {
                     return Err(TrainError::Diverged {
                         iteration: outer,

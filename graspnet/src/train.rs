@@ -1,10 +1,9 @@
 //! The training loop shared by every recipe: Adam on binary cross-entropy, batches generated one
-//! ahead on another thread (crops and their patch matrices) while the current one trains.
+//! ahead on another thread while the current one trains.
 
+use crate::hand_net::bce;
 use crate::model::{CROP, GraspNet};
-use crate::patches;
 use crate::sampler::{Sampler, Stream};
-use burn::nn::loss::BinaryCrossEntropyLossConfig;
 use burn::optim::AdamConfig;
 use burn::prelude::*;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -82,41 +81,26 @@ pub struct Trained {
     pub final_loss: f32,
 }
 
-/// A batch as tensors on `device`: its crops' patch matrices ([`patches`]) and its labels.
-pub fn tensors(device: &Device, patches: Vec<f32>, labels: &[f32]) -> (Tensor<3>, Tensor<2, Int>) {
-    let n = labels.len();
-    let y: Vec<i64> = labels.iter().map(|&l| l as i64).collect();
-    (
-        patch_tensor(device, patches),
-        Tensor::<2, Int>::from_data(TensorData::new(y, [n, 1]), device),
-    )
-}
-
-/// Patch matrices `[n, ROWS, COLUMNS]` as a tensor.
-fn patch_tensor(device: &Device, patches: Vec<f32>) -> Tensor<3> {
-    let n = patches.len() / (patches::ROWS * patches::COLUMNS);
-    let shape = [n, patches::ROWS, patches::COLUMNS];
-    Tensor::<3>::from_data(TensorData::new(patches, shape), device)
-}
-
-/// `n` samples of a stream from sample `first` on: the network's input (patch matrices) and
-/// the labels.
+/// `n` samples of a stream from sample `first` on: crops `[n, 3, CROP, CROP]` and labels.
 pub fn samples(sampler: &Sampler, stream: Stream, first: u64, n: usize) -> (Vec<f32>, Vec<f32>) {
-    let (crops, labels) = sampler.batch(stream, first, n);
-    (patches::of_crops(&crops), labels)
+    sampler.batch(stream, first, n)
 }
 
-/// Crops evaluated at a time: a crop's patch matrix is 19 times the crop.
+/// Crops evaluated at a time on a device other than the CPU.
 const CHUNK: usize = 64;
 
 /// The network's logit for each of `crops` (`[n, 3, CROP, CROP]`), without gradients.
 fn logits(model: &GraspNet, crops: &[f32], device: &Device) -> Vec<f32> {
+    if *device == Device::flex() {
+        return crate::hand_net::logits(&model.flat(), crops);
+    }
     let model = model.valid();
     let device = device.clone().without_autodiff();
     let mut out = Vec::with_capacity(crops.len() / (3 * CROP * CROP));
     for chunk in crops.chunks(CHUNK * 3 * CROP * CROP) {
-        let x = patch_tensor(&device, patches::of_crops(chunk));
-        out.extend(crate::model::to_vec(model.forward_patches(x)));
+        let n = chunk.len() / (3 * CROP * CROP);
+        let x = Tensor::<4>::from_data(TensorData::new(chunk.to_vec(), [n, 3, CROP, CROP]), &device);
+        out.extend(crate::model::to_vec(model.forward(x)));
     }
     out
 }
@@ -183,7 +167,6 @@ pub fn train(
         .with_beta_1(opts.beta1)
         .with_epsilon(1e-8)
         .init();
-    let bce = BinaryCrossEntropyLossConfig::new().with_logits(true).init(device);
     let validation = Drawn::new(validation, Stream::Validation, 400);
     let mut curve = vec![CurvePoint {
         iteration: 0,
@@ -232,10 +215,7 @@ pub fn train(
                     return Err(TrainError::Interrupted(it));
                 }
                 let (inputs, labels) = rx.recv().expect("the sample thread runs as long as training");
-                let (x, y) = tensors(device, inputs, &labels);
-                let (value, grads) = crate::step::gradients(&model, x, |logits| {
-                    bce.forward(logits.reshape([opts.batch, 1]), y)
-                });
+                let (value, grads) = crate::step::gradients(&model, &inputs, bce(&labels));
                 if !value.is_finite() {
                     return Err(TrainError::Diverged {
                         iteration: it,

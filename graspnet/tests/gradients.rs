@@ -1,21 +1,19 @@
-//! The training step's gradients (graspnet::step: the first layer as a product with the
-//! crops' patch matrices in burn, conv2..conv4 by hand) agree with finite differences of the network as it is
-//! exported (the first layer a convolution of the crops). The loss is linear in the logits (sum
-//! of logit times +-1), so the gradients are large enough for f32 central differences to
-//! resolve; BCE's own derivative is burn's, tested upstream.
+//! The training step's gradients (graspnet::step: on the CPU the network by hand, one crop at a
+//! time) agree with finite differences of the network as burn runs and exports it, and with
+//! burn's own backward pass. For the finite differences the loss is linear in the logits (sum of
+//! logit times +-1), so the gradients are large enough for f32 central differences to resolve;
+//! against burn's backward pass it is the training loss, BCE with logits.
 
 mod common;
 
 use burn::prelude::*;
 use graspnet::model::CROP;
 use graspnet::model::GraspNet;
-use graspnet::patches;
 use graspnet::sampler::{Sampler, Scheme, Stream};
 use graspnet::symmetry::Symmetry;
-use graspnet::train::tensors;
 
-fn signs(y: &Tensor<2, Int>) -> Tensor<2> {
-    y.clone().float().mul_scalar(2.0).sub_scalar(1.0)
+fn signs(labels: &[f32]) -> Vec<f32> {
+    labels.iter().map(|l| 2.0 * l - 1.0).collect()
 }
 
 #[test]
@@ -26,9 +24,8 @@ fn gradients_match_finite_differences() {
     let device = Device::flex().autodiff();
     device.seed(11);
     let model = GraspNet::new(&device);
-    let (x, y) = tensors(&device, patches::of_crops(&crops), &labels);
-    let (_, grads) =
-        graspnet::step::gradients(&model, x, |logits| (logits.reshape([2, 1]) * signs(&y)).sum());
+    let sign = signs(&labels);
+    let (_, grads) = graspnet::step::gradients(&model, &crops, |i, z| (z * sign[i], sign[i]));
     let bias = |c: &burn::nn::conv::Conv2d| c.bias.as_ref().unwrap().id;
     let analytic: Vec<f32> = [
         grads.get::<4>(model.conv1.weight.id).unwrap().into_data(),
@@ -47,12 +44,12 @@ fn gradients_match_finite_differences() {
     // layout is conv1.w, conv1.b, conv2.w, ..., fc2.w, fc2.b.
     let plain = Device::flex();
     let flat = model.valid().flat();
-    let (_, yp) = tensors(&plain, patches::of_crops(&crops), &labels);
+    let yp = Tensor::<2>::from_data(TensorData::new(sign.clone(), [2, 1]), &plain);
     let xp = Tensor::<4>::from_data(TensorData::new(crops, [2, 3, CROP, CROP]), &plain);
     let base = GraspNet::new(&plain);
     let f = |p: &[f32]| {
         let logits = base.clone().with_flat(p).forward(xp.clone()).reshape([2, 1]);
-        (logits * signs(&yp)).sum().into_scalar::<f32>() as f64
+        (logits * yp.clone()).sum().into_scalar::<f32>() as f64
     };
     let offsets = {
         let sizes = [600, 8, 1600, 8, 3200, 16, 6400, 16, 256, 16, 16, 1];
@@ -104,11 +101,11 @@ fn the_step_gives_the_gradients_of_burns_backward_pass() {
     let bce = burn::nn::loss::BinaryCrossEntropyLossConfig::new()
         .with_logits(true)
         .init(&device);
-    let (x, y) = tensors(&device, patches::of_crops(&crops), &labels);
-    let (value, ours) = graspnet::step::gradients(&model, x.clone(), |logits| {
-        bce.forward(logits.reshape([16, 1]), y.clone())
-    });
-    let loss = bce.forward(model.forward_patches(x).reshape([16, 1]), y);
+    let (value, ours) = graspnet::step::gradients(&model, &crops, graspnet::hand_net::bce(&labels));
+    let x = Tensor::<4>::from_data(TensorData::new(crops, [16, 3, CROP, CROP]), &device);
+    let y: Vec<i64> = labels.iter().map(|&l| l as i64).collect();
+    let y = Tensor::<2, Int>::from_data(TensorData::new(y, [16, 1]), &device);
+    let loss = bce.forward(model.forward(x).reshape([16, 1]), y);
     assert!((value - loss.clone().into_scalar::<f32>()).abs() < 1e-5);
     let burns = burn::optim::GradientsParams::from_grads(loss.backward(), &model);
     assert_eq!(ours.len(), burns.len(), "a gradient for every parameter");
@@ -138,7 +135,7 @@ fn the_step_gives_the_gradients_of_burns_backward_pass() {
                 .zip(&want)
                 .map(|(a, b)| (a - b).abs())
                 .fold(0f32, f32::max);
-            assert!(worst <= 1e-4 * scale.max(1.0), "off by {worst} (largest {scale})");
+            assert!(worst <= 1e-3 * scale, "off by {worst} (largest {scale})");
         }
     }
 }

@@ -47,10 +47,6 @@ pub fn run(root: &Path) -> anyhow::Result<()> {
         field(parts, "sample_ms")?
     );
     println!(
-        "  their patch matrices (sample thread)          {:>8.1} ms",
-        field(parts, "patches_ms")?
-    );
-    println!(
         "  one mining of hard negatives (3 in 512 its)   {:>8.1} ms",
         field(parts, "mining_ms")?
     );

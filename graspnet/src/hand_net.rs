@@ -1,0 +1,219 @@
+//! GraspNet on 128x128 crops, forward and backward, one crop at a time and by hand: the
+//! training step on the CPU.
+//!
+//! Why: burn runs each layer over the whole batch before the next, so every activation and
+//! gradient of a batch goes out to memory and back (the first layer's tap rows alone are 74 MB
+//! at batch 64). One crop's whole pass, tap rows included, fits in a core's 2 MB L2 cache, and
+//! crops are independent until their gradients are summed. So a step is one task per crop:
+//! its forward pass, its share of the loss, its backward pass, its gradient; the gradients
+//! are then summed in the crops' order, so a step does not depend on how rayon split it.
+//! The convolutions are [`crate::hand_conv`]'s; the pool and the two 1x1 layers are a few
+//! dozen products, written out.
+
+use crate::hand_conv::{Conv, Scratch};
+use crate::model::CROP;
+use rayon::prelude::*;
+
+/// The four 5x5 stride-2 convolutions on a crop: 128 -> 62 -> 29 -> 13 -> 5.
+const CONVS: [Conv; 4] = [
+    conv(3, 8, CROP),
+    conv(8, 8, 62),
+    conv(8, 16, 29),
+    conv(16, 16, 13),
+];
+const HIDDEN: usize = 16;
+/// Channels and cells of conv4's output, which the pool averages.
+const FEATURES: usize = 16;
+const CELLS: usize = 25;
+
+const fn conv(c_in: usize, c_out: usize, side: usize) -> Conv {
+    Conv {
+        c_in,
+        c_out,
+        side,
+        kernel: 5,
+        stride: 2,
+    }
+}
+
+/// Lengths of the parameters in [`crate::model::GraspNet::flat`]'s order: each layer's
+/// weights, then its bias (conv1..conv4, fc1, fc2).
+pub const SIZES: [usize; 12] = [600, 8, 1600, 8, 3200, 16, 6400, 16, 256, 16, 16, 1];
+pub const PARAMS: usize = {
+    let mut total = 0;
+    let mut i = 0;
+    while i < SIZES.len() {
+        total += SIZES[i];
+        i += 1;
+    }
+    total
+};
+
+fn pieces(mut flat: &[f32]) -> [&[f32]; 12] {
+    assert_eq!(flat.len(), PARAMS, "GraspNet's parameters");
+    SIZES.map(|n| {
+        let (piece, rest) = flat.split_at(n);
+        flat = rest;
+        piece
+    })
+}
+
+fn pieces_mut(mut flat: &mut [f32]) -> [&mut [f32]; 12] {
+    assert_eq!(flat.len(), PARAMS, "GraspNet's parameters");
+    SIZES.map(|n| {
+        let (piece, rest) = std::mem::take(&mut flat).split_at_mut(n);
+        flat = rest;
+        piece
+    })
+}
+
+/// One worker's memory, reused crop after crop.
+struct Worker {
+    convs: [Scratch; 4],
+    /// Each convolution's output after its ReLU.
+    h: [Vec<f32>; 4],
+    /// The loss's gradient at each convolution's output, before its ReLU.
+    dy: [Vec<f32>; 4],
+    pooled: [f32; FEATURES],
+    hidden: [f32; HIDDEN],
+}
+
+impl Worker {
+    fn new() -> Self {
+        Self {
+            convs: CONVS.map(|c| c.scratch()),
+            h: CONVS.map(|c| vec![0f32; c.output_len()]),
+            dy: CONVS.map(|c| vec![0f32; c.output_len()]),
+            pooled: [0.0; FEATURES],
+            hidden: [0.0; HIDDEN],
+        }
+    }
+
+    /// The crop's logit; leaves what the backward pass needs.
+    fn forward(&mut self, p: &[&[f32]; 12], crop: &[f32]) -> f32 {
+        for (l, conv) in CONVS.iter().enumerate() {
+            let (before, from) = self.h.split_at_mut(l);
+            let x = before.last().map_or(crop, |h| h.as_slice());
+            conv.forward(x, p[2 * l], p[2 * l + 1], &mut self.convs[l], &mut from[0]);
+            from[0].iter_mut().for_each(|v| *v = v.max(0.0));
+        }
+        for (m, cells) in self.pooled.iter_mut().zip(self.h[3].chunks_exact(CELLS)) {
+            *m = cells.iter().sum::<f32>() / CELLS as f32;
+        }
+        for ((z, w), b) in self.hidden.iter_mut().zip(p[8].chunks_exact(FEATURES)).zip(p[9]) {
+            *z = (dot(w, &self.pooled) + b).max(0.0);
+        }
+        dot(p[10], &self.hidden) + p[11][0]
+    }
+
+    /// The crop's gradient `g` (flat order) for the loss's derivative `dz` in its logit.
+    fn backward(&mut self, p: &[&[f32]; 12], dz: f32, g: &mut [f32]) {
+        let g = pieces_mut(g);
+        let [g1w, g1b, g2w, g2b, g3w, g3b, g4w, g4b, gf1w, gf1b, gf2w, gf2b] = g;
+        gf2b[0] = dz;
+        let mut dhidden = [0f32; HIDDEN];
+        for i in 0..HIDDEN {
+            gf2w[i] = dz * self.hidden[i];
+            dhidden[i] = if self.hidden[i] > 0.0 { dz * p[10][i] } else { 0.0 };
+        }
+        let mut dpooled = [0f32; FEATURES];
+        for (i, &d) in dhidden.iter().enumerate() {
+            gf1b[i] = d;
+            for j in 0..FEATURES {
+                gf1w[i * FEATURES + j] = d * self.pooled[j];
+                dpooled[j] += p[8][i * FEATURES + j] * d;
+            }
+        }
+        let (dy4, h4) = (&mut self.dy[3], &self.h[3]);
+        for ((d, h), dp) in dy4
+            .chunks_exact_mut(CELLS)
+            .zip(h4.chunks_exact(CELLS))
+            .zip(dpooled)
+        {
+            for (d, h) in d.iter_mut().zip(h) {
+                *d = if *h > 0.0 { dp / CELLS as f32 } else { 0.0 };
+            }
+        }
+        let mut grads = [(g1w, g1b), (g2w, g2b), (g3w, g3b), (g4w, g4b)];
+        for l in (0..CONVS.len()).rev() {
+            let (dw, db) = &mut grads[l];
+            CONVS[l].weight_gradient(&self.convs[l], &self.dy[l], dw, db);
+            if l == 0 {
+                break; // a crop needs no gradient
+            }
+            let (before, from) = self.dy.split_at_mut(l);
+            let dx = &mut before[l - 1];
+            CONVS[l].input_gradient(p[2 * l], &from[0], &mut self.convs[l], dx);
+            // Through the ReLU after the layer before: its output's sign.
+            for (d, h) in dx.iter_mut().zip(&self.h[l - 1]) {
+                if *h <= 0.0 {
+                    *d = 0.0;
+                }
+            }
+        }
+    }
+}
+
+fn dot(a: &[f32], b: &[f32]) -> f32 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+fn crop_len() -> usize {
+    CONVS[0].input_len()
+}
+
+/// The logit of each crop (`[n, 3, CROP, CROP]`, normalised) under parameters `flat`.
+pub fn logits(flat: &[f32], crops: &[f32]) -> Vec<f32> {
+    let p = pieces(flat);
+    let mut out = vec![0f32; crops.len() / crop_len()];
+    out.par_iter_mut()
+        .zip(crops.par_chunks_exact(crop_len()))
+        .for_each_init(Worker::new, |k, (z, crop)| *z = k.forward(&p, crop));
+    out
+}
+
+/// The loss, and its gradient in the parameters (flat order), for a loss that is a sum over
+/// the crops: `loss(i, logit)` gives crop `i`'s share and its derivative in the logit.
+pub fn gradients(
+    flat: &[f32],
+    crops: &[f32],
+    loss: impl Fn(usize, f32) -> (f32, f32) + Sync,
+) -> (f32, Vec<f32>) {
+    let p = pieces(flat);
+    let n = crops.len() / crop_len();
+    let mut per_crop = vec![0f32; n * PARAMS];
+    let mut shares = vec![0f32; n];
+    per_crop
+        .par_chunks_exact_mut(PARAMS)
+        .zip(shares.par_iter_mut())
+        .zip(crops.par_chunks_exact(crop_len()))
+        .enumerate()
+        .for_each_init(Worker::new, |k, (i, ((g, share), crop))| {
+            let z = k.forward(&p, crop);
+            let (l, dz) = loss(i, z);
+            *share = l;
+            k.backward(&p, dz, g);
+        });
+    // Summed in the crops' order, split by parameter so that it runs in parallel too.
+    let mut total = vec![0f32; PARAMS];
+    total.par_chunks_mut(1024).enumerate().for_each(|(c, out)| {
+        for g in per_crop.chunks_exact(PARAMS) {
+            for (o, v) in out.iter_mut().zip(&g[c * 1024..]) {
+                *o += v;
+            }
+        }
+    });
+    (shares.iter().sum(), total)
+}
+
+/// Binary cross-entropy of the logits against `labels`, averaged over the batch (burn's and
+/// PyTorch's BCE with logits, in its stable form): each crop's share and its derivative.
+pub fn bce(labels: &[f32]) -> impl Fn(usize, f32) -> (f32, f32) + Sync + '_ {
+    let n = labels.len() as f32;
+    move |i, z| {
+        let y = labels[i];
+        let loss = z.max(0.0) - z * y + (-z.abs()).exp().ln_1p();
+        let p = 1.0 / (1.0 + (-z).exp());
+        (loss / n, (p - y) / n)
+    }
+}
