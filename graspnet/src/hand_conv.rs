@@ -1,10 +1,16 @@
-//! A valid (unpadded), strided convolution by hand, forward and backward, for training.
+//! A valid (unpadded), strided convolution by hand, forward and backward, one sample at a time,
+//! for training.
 //!
 //! burn-flex computes a convolution's input gradient as a transposed convolution and its
 //! weight gradient as a convolution with a kernel the size of the output: for GraspNet's conv2
-//! in a training step, 35 ms for the layer (docs/benchmarks.md). Here each sample's input is
-//! laid out as one row per kernel tap (im2col), and the layer and both its gradients are
-//! matrix products with those rows (matrixmultiply, one sample per rayon task).
+//! in a training step, 35 ms for the layer (docs/benchmarks.md). Here the input is first split
+//! into its stride phases; a tap's inputs for the whole output are then one run of a phase
+//! (the output's rows taken at the phase's width, a few cells past each row unused), and the
+//! layer and its weight gradient are products over those runs ([`crate::conv_kernels`]).
+//! The input gradient runs per input phase as the same product over the output's gradient:
+//! each input cell gathers from the output cells that read it, so nothing is scattered.
+
+use crate::conv_kernels::{self, Aligned, GROUP, Kernels, LANES};
 
 /// The convolution's shape: square inputs and kernel, no padding, no groups.
 #[derive(Debug, Clone, Copy)]
@@ -51,145 +57,243 @@ impl Conv {
         ((ci * s * s) + py * s + px) * self.phase_side() * self.phase_side()
     }
 
-    /// Where row `oy` of tap `tap`'s inputs starts in the phased input.
-    fn tap_row(&self, tap: usize, oy: usize) -> usize {
+    /// Length of a tap row: the output's rows at the phases' width, rounded up to whole
+    /// blocks. Each output row is followed by `phase_side - side_out` cells that no output has;
+    /// with them, all of a tap's inputs are one run of the phased input.
+    fn span(&self) -> usize {
+        (self.side_out() * self.phase_side()).next_multiple_of(LANES)
+    }
+
+    fn groups(&self) -> usize {
+        self.c_out.div_ceil(GROUP)
+    }
+
+    /// Where tap `tap`'s row starts in the phased input.
+    fn tap_start(&self, tap: usize) -> usize {
         let (k, s) = (self.kernel, self.stride);
         let (ci, ky, kx) = (tap / (k * k), tap / k % k, tap % k);
-        self.phase_of(ci, ky % s, kx % s) + (oy + ky / s) * self.phase_side() + kx / s
+        self.phase_of(ci, ky % s, kx % s) + (ky / s) * self.phase_side() + kx / s
     }
 
-    /// Each (channel, phase, row) of the input: the plain row's slice and the phased row's
-    /// offset. A tap then reads and writes whole rows instead of every s-th value.
-    fn phase_rows(&self) -> impl Iterator<Item = (std::ops::Range<usize>, usize)> + '_ {
+    /// The input `[c_in, side, side]` split into its stride phases: the phase `(py, px)` of
+    /// channel `ci` holds pixels `(i*s + py, j*s + px)` at `(i, j)`.
+    fn split(&self, x: &[f32], phased: &mut [f32]) {
         let (h, s, ph) = (self.side, self.stride, self.phase_side());
-        (0..self.c_in).flat_map(move |ci| {
-            (0..s * s).flat_map(move |p| {
-                let (py, px) = (p / s, p % s);
-                (0..ph).filter(move |i| i * s + py < h).map(move |i| {
-                    let row = (ci * h + i * s + py) * h;
-                    (row + px..row + h, self.phase_of(ci, py, px) + i * ph)
-                })
-            })
-        })
-    }
-
-    /// One sample's input `[c_in, side, side]` as tap rows `cols` `[taps, plane]`.
-    fn im2col(&self, x: &[f32], phased: &mut [f32], cols: &mut [f32]) {
-        let (s, ph, o) = (self.stride, self.phase_side(), self.side_out());
-        for (plain, at) in self.phase_rows() {
-            for (t, v) in phased[at..at + ph].iter_mut().zip(x[plain].iter().step_by(s)) {
-                *t = *v;
-            }
-        }
-        for tap in 0..self.taps() {
-            for oy in 0..o {
-                let (to, from) = ((tap * o + oy) * o, self.tap_row(tap, oy));
-                cols[to..to + o].copy_from_slice(&phased[from..from + o]);
-            }
-        }
-    }
-
-    /// The transpose of [`Self::im2col`]: tap rows' gradients summed into the input's.
-    fn col2im(&self, dcols: &[f32], phased: &mut [f32], dx: &mut [f32]) {
-        let (s, ph, o) = (self.stride, self.phase_side(), self.side_out());
-        phased.fill(0.0);
-        for tap in 0..self.taps() {
-            for oy in 0..o {
-                let (from, to) = ((tap * o + oy) * o, self.tap_row(tap, oy));
-                for (t, d) in phased[to..to + o].iter_mut().zip(&dcols[from..from + o]) {
-                    *t += d;
+        for (r, row) in x.chunks_exact(h).enumerate() {
+            let (ci, y) = (r / h, r % h);
+            let at = |px| self.phase_of(ci, y % s, px) + (y / s) * ph;
+            if s == 2 {
+                let (even, odd) = (at(0), at(1));
+                for (j, pair) in row.chunks(2).enumerate() {
+                    phased[even + j] = pair[0];
+                    if let Some(v) = pair.get(1) {
+                        phased[odd + j] = *v;
+                    }
+                }
+            } else {
+                for (x, v) in row.iter().enumerate() {
+                    phased[at(x % s) + x / s] = *v;
                 }
             }
         }
-        for (plain, at) in self.phase_rows() {
-            for (t, v) in dx[plain].iter_mut().step_by(s).zip(&phased[at..at + ph]) {
-                *t = *v;
+    }
+
+    /// The leading zeros of each channel of the padded output gradient: the farthest a tap
+    /// reaches back from an input cell in its phase.
+    fn pad(&self) -> usize {
+        let r = (self.kernel - 1) / self.stride;
+        r * self.phase_side() + r
+    }
+
+    /// Cells of one phase, rounded up to whole blocks.
+    fn phase_span(&self) -> usize {
+        (self.phase_side() * self.phase_side()).next_multiple_of(LANES)
+    }
+
+    fn padded_len(&self) -> usize {
+        self.pad() + self.phase_span()
+    }
+
+    /// For each stride phase `(py, px)` of the input: the output cells that read it, as taps
+    /// of the forward kernel over the padded output gradient. Tap `(c, a, b)` (output
+    /// channel, kernel offset `(a*s + py, b*s + px)`) reads input phase cell `(i, j)` from
+    /// output cell `(i - a, j - b)`; its kernel index and its start in the padded gradient.
+    fn phase_taps(&self) -> Vec<Vec<(usize, usize)>> {
+        let (k, s, ph) = (self.kernel, self.stride, self.phase_side());
+        let lp = self.padded_len();
+        (0..s * s)
+            .map(|p| {
+                let (py, px) = (p / s, p % s);
+                let mut taps = Vec::new();
+                for c in 0..self.c_out {
+                    for a in 0..(k - py).div_ceil(s) {
+                        for b in 0..(k - px).div_ceil(s) {
+                            let index = (a * s + py) * k + b * s + px;
+                            taps.push((c * k * k + index, c * lp + self.pad() - (a * ph + b)));
+                        }
+                    }
+                }
+                taps
+            })
+            .collect()
+    }
+
+    /// `dy` `[c_out, o, o]` at the tap rows' width, the extra cells (and channels) zero:
+    /// they then add nothing to any gradient.
+    fn widen(&self, dy: &[f32], wide: &mut [f32]) {
+        let (o, ph, span) = (self.side_out(), self.phase_side(), self.span());
+        wide.fill(0.0);
+        for (c, plane) in dy.chunks_exact(o * o).enumerate() {
+            let rows = wide[c * span..].chunks_exact_mut(ph);
+            for (to, from) in rows.zip(plane.chunks_exact(o)) {
+                to[..o].copy_from_slice(from);
+            }
+        }
+    }
+
+    /// Weights `[c_out, taps]` as the kernels take them: per group of channels, `[taps][GROUP]`.
+    fn by_group(&self, w: &[f32], out: &mut [f32]) {
+        let taps = self.taps();
+        out.fill(0.0);
+        for (c, row) in w.chunks_exact(taps).enumerate() {
+            let (g, k) = (c / GROUP, c % GROUP);
+            for (t, v) in row.iter().enumerate() {
+                out[(g * taps + t) * GROUP + k] = *v;
             }
         }
     }
 
     /// One sample's output `y` `[c_out, o, o]` (before any activation) for its input `x`
     /// `[c_in, side, side]`, weights `w` `[c_out, c_in, k, k]` and bias `[c_out]`, all
-    /// row-major. Leaves the input's tap rows in `cols`, for the gradients.
+    /// row-major. Leaves the phased input in `s`, for the gradients.
     pub fn forward(&self, x: &[f32], w: &[f32], bias: &[f32], s: &mut Scratch, y: &mut [f32]) {
-        let plane = self.plane();
-        self.im2col(x, &mut s.phased, &mut s.cols);
-        matmul([self.c_out, self.taps(), plane], (w, false), (&s.cols, false), y);
-        for (row, bv) in y.chunks_exact_mut(plane).zip(bias) {
-            row.iter_mut().for_each(|v| *v += bv);
+        let (o, ph, span, taps) = (self.side_out(), self.phase_side(), self.span(), self.taps());
+        self.split(x, &mut s.phased);
+        self.by_group(w, &mut s.w);
+        for g in 0..self.groups() {
+            let w = &s.w[g * taps * GROUP..(g + 1) * taps * GROUP];
+            let out = &mut s.wide[g * GROUP * span..(g + 1) * GROUP * span];
+            (s.kernels.forward)(w, &s.starts, &s.phased, span, out);
+        }
+        for (c, plane) in y.chunks_exact_mut(o * o).enumerate() {
+            let rows = s.wide[c * span..].chunks_exact(ph);
+            for (to, from) in plane.chunks_exact_mut(o).zip(rows) {
+                for (t, v) in to.iter_mut().zip(from) {
+                    *t = v + bias[c];
+                }
+            }
         }
     }
 
     /// The weight and bias gradients `dw`, `db` of one sample, from the output's gradient `dy`
-    /// and the tap rows [`Self::forward`] left in `s`.
-    pub fn weight_gradient(&self, s: &Scratch, dy: &[f32], dw: &mut [f32], db: &mut [f32]) {
-        let plane = self.plane();
-        matmul([self.c_out, plane, self.taps()], (dy, false), (&s.cols, true), dw);
-        for (d, row) in db.iter_mut().zip(dy.chunks_exact(plane)) {
-            *d = row.iter().sum();
+    /// and the phased input [`Self::forward`] left in `s`.
+    pub fn weight_gradient(&self, s: &mut Scratch, dy: &[f32], dw: &mut [f32], db: &mut [f32]) {
+        let (span, taps) = (self.span(), self.taps());
+        self.widen(dy, &mut s.wide);
+        for g in 0..self.groups() {
+            let dy = &s.wide[g * GROUP * span..(g + 1) * GROUP * span];
+            let out = &mut s.w[g * taps * GROUP..(g + 1) * taps * GROUP];
+            (s.kernels.weight_gradient)(dy, &s.starts, &s.phased, span, out);
+        }
+        for (c, row) in dw.chunks_exact_mut(taps).enumerate() {
+            let (g, k) = (c / GROUP, c % GROUP);
+            for (t, v) in row.iter_mut().enumerate() {
+                *v = s.w[(g * taps + t) * GROUP + k];
+            }
+        }
+        for (d, plane) in db.iter_mut().zip(dy.chunks_exact(self.plane())) {
+            *d = plane.iter().sum();
         }
     }
 
-    /// The input's gradient `dx` `[c_in, side, side]` of one sample.
+    /// The input's gradient `dx` `[c_in, side, side]` of one sample: per stride phase of the
+    /// input, the forward kernel over the padded output gradient (each input cell gathers
+    /// from the output cells that read it, so nothing is scattered).
     pub fn input_gradient(&self, w: &[f32], dy: &[f32], s: &mut Scratch, dx: &mut [f32]) {
-        let plane = self.plane();
-        matmul(
-            [self.taps(), self.c_out, plane],
-            (w, true),
-            (dy, false),
-            &mut s.dcols,
-        );
-        self.col2im(&s.dcols, &mut s.phased, dx);
+        let (o, ph, k2) = (self.side_out(), self.phase_side(), self.kernel * self.kernel);
+        let (lp, span, groups) = (self.padded_len(), self.phase_span(), self.c_in.div_ceil(GROUP));
+        s.padded.fill(0.0);
+        for (c, plane) in dy.chunks_exact(o * o).enumerate() {
+            let rows = s.padded[c * lp + self.pad()..].chunks_mut(ph);
+            for (to, from) in rows.zip(plane.chunks_exact(o)) {
+                to[..o].copy_from_slice(from);
+            }
+        }
+        for (p, taps) in s.phase_taps.iter().enumerate() {
+            let starts: Vec<usize> = taps.iter().map(|t| t.1).collect();
+            for g in 0..groups {
+                let wt = &mut s.w[..taps.len() * GROUP];
+                wt.fill(0.0);
+                for (t, &(index, _)) in taps.iter().enumerate() {
+                    let (c, kk) = (index / k2, index % k2);
+                    for (j, ci) in (g * GROUP..self.c_in.min((g + 1) * GROUP)).enumerate() {
+                        wt[t * GROUP + j] = w[(c * self.c_in + ci) * k2 + kk];
+                    }
+                }
+                let out = &mut s.gathered[(p * groups + g) * GROUP * span..][..GROUP * span];
+                (s.kernels.forward)(wt, &starts, &s.padded, span, out);
+            }
+        }
+        let (h, st) = (self.side, self.stride);
+        for (r, row) in dx.chunks_exact_mut(h).enumerate() {
+            let (ci, y) = (r / h, r % h);
+            // Where row y of channel ci starts in phase (y % st, px).
+            let at = |px: usize| {
+                let channel = ((y % st * st + px) * groups + ci / GROUP) * GROUP + ci % GROUP;
+                channel * span + (y / st) * ph
+            };
+            for px in 0..st {
+                let from = &s.gathered[at(px)..];
+                for (v, g) in row.iter_mut().skip(px).step_by(st).zip(from) {
+                    *v = *g;
+                }
+            }
+        }
     }
 
     pub fn scratch(&self) -> Scratch {
-        let ph = self.phase_side();
-        let cols = self.taps() * self.plane();
-        Scratch {
-            phased: vec![0f32; self.c_in * self.stride * self.stride * ph * ph],
-            cols: vec![0f32; cols],
-            dcols: vec![0f32; cols],
-        }
+        self.scratch_with(conv_kernels::best())
     }
-}
 
-/// `c = a . b` for `[m, k, n]`: row-major `a` `[m, k]` (stored as its transpose `[k, m]` when
-/// its flag is set) and `b` `[k, n]` (stored `[n, k]` when set).
-fn matmul([m, k, n]: [usize; 3], (a, a_t): (&[f32], bool), (b, b_t): (&[f32], bool), c: &mut [f32]) {
-    assert!(
-        a.len() >= m * k && b.len() >= k * n && c.len() >= m * n,
-        "matmul operands"
-    );
-    let (rsa, csa) = if a_t { (1, m as isize) } else { (k as isize, 1) };
-    let (rsb, csb) = if b_t { (1, k as isize) } else { (n as isize, 1) };
-    // SAFETY: the assert above keeps every element of each operand inside its slice for these
-    // strides; c does not alias a or b (it is borrowed mutably).
-    unsafe {
-        matrixmultiply::sgemm(
-            m,
-            k,
-            n,
-            1.0,
-            a.as_ptr(),
-            rsa,
-            csa,
-            b.as_ptr(),
-            rsb,
-            csb,
-            0.0,
-            c.as_mut_ptr(),
-            n as isize,
-            1,
-        );
+    /// Scratch for one layer, run by the given kernels.
+    pub fn scratch_with(&self, kernels: &'static Kernels) -> Scratch {
+        let (ph, span) = (self.phase_side(), self.span());
+        let starts: Vec<usize> = (0..self.taps()).map(|t| self.tap_start(t)).collect();
+        // The last taps' rows run a few cells past the last phase.
+        let reach = starts.iter().max().map_or(0, |m| m + span);
+        let phases = self.c_in * self.stride * self.stride * ph * ph;
+        let phase_taps = self.phase_taps();
+        let most = phase_taps.iter().map(Vec::len).max().unwrap_or(0);
+        let gathered = self.stride * self.stride * self.c_in.div_ceil(GROUP) * GROUP * self.phase_span();
+        Scratch {
+            kernels,
+            phased: vec![0f32; phases.max(reach)],
+            starts,
+            w: vec![0f32; (self.groups() * self.taps()).max(most) * GROUP],
+            wide: Aligned::zeros(self.groups() * GROUP * span),
+            padded: vec![0f32; self.c_out * self.padded_len()],
+            phase_taps,
+            gathered: vec![0f32; gathered],
+        }
     }
 }
 
 /// One layer's working memory for one sample at a time: kept per worker, since fresh buffers
 /// per sample cost more in page faults than the arithmetic.
 pub struct Scratch {
+    kernels: &'static Kernels,
     phased: Vec<f32>,
-    cols: Vec<f32>,
-    dcols: Vec<f32>,
+    /// Where each tap's row starts in `phased`.
+    starts: Vec<usize>,
+    /// Weights, or their gradient, by group ([`Conv::by_group`]).
+    w: Vec<f32>,
+    /// The output, or its gradient, at the tap rows' width.
+    wide: Aligned,
+    /// The output's gradient, each channel behind [`Conv::pad`] zeros at the phases' width.
+    padded: Vec<f32>,
+    phase_taps: Vec<Vec<(usize, usize)>>,
+    /// The input's gradient, phase by phase.
+    gathered: Vec<f32>,
 }
 
 #[cfg(test)]
@@ -226,47 +330,44 @@ mod tests {
         let grads = (y_burn.clone() * g).sum().backward();
         let flat =
             |t: Tensor<4>| -> Vec<f32> { t.into_data().convert::<f32>().try_into_vec::<f32>().unwrap() };
-        // One sample at a time, as training runs it; the weight gradient summed over them.
-        let mut s = conv.scratch();
-        let (mut y, mut dx) = (
-            vec![0f32; n * conv.output_len()],
-            vec![0f32; n * conv.input_len()],
-        );
-        let mut dw = vec![0f32; conv.weight_len()];
-        for b in 0..n {
-            let (xb, gb) = (
-                &xv[b * conv.input_len()..(b + 1) * conv.input_len()],
-                &gv[b * conv.output_len()..(b + 1) * conv.output_len()],
+        let want = [
+            flat(y_burn),
+            flat(x.grad(&grads).unwrap()),
+            flat(w.grad(&grads).unwrap()),
+        ];
+        // Every instruction set this CPU has; one sample at a time, as training runs it, the
+        // weight gradient summed over them.
+        for (set, kernels) in conv_kernels::runnable() {
+            let mut s = conv.scratch_with(kernels);
+            let (mut y, mut dx) = (
+                vec![0f32; n * conv.output_len()],
+                vec![0f32; n * conv.input_len()],
             );
-            conv.forward(
-                xb,
-                &wv,
-                &bv,
-                &mut s,
-                &mut y[b * conv.output_len()..(b + 1) * conv.output_len()],
-            );
-            let (mut dwb, mut db) = (vec![0f32; conv.weight_len()], vec![0f32; 4]);
-            conv.weight_gradient(&s, gb, &mut dwb, &mut db);
-            dw.iter_mut().zip(&dwb).for_each(|(a, b)| *a += b);
-            conv.input_gradient(
-                &wv,
-                gb,
-                &mut s,
-                &mut dx[b * conv.input_len()..(b + 1) * conv.input_len()],
-            );
-        }
-        for (name, got, want) in [
-            ("y", y, flat(y_burn)),
-            ("dx", dx, flat(x.grad(&grads).unwrap())),
-            ("dw", dw, flat(w.grad(&grads).unwrap())),
-        ] {
-            assert_eq!(got.len(), want.len(), "{name}");
-            let worst = got
-                .iter()
-                .zip(&want)
-                .map(|(a, b)| (a - b).abs())
-                .fold(0f32, f32::max);
-            assert!(worst < 1e-4, "{name}: off by {worst}");
+            let mut dw = vec![0f32; conv.weight_len()];
+            for b in 0..n {
+                let (xs, ys) = (conv.input_len(), conv.output_len());
+                let gb = &gv[b * ys..(b + 1) * ys];
+                conv.forward(
+                    &xv[b * xs..(b + 1) * xs],
+                    &wv,
+                    &bv,
+                    &mut s,
+                    &mut y[b * ys..(b + 1) * ys],
+                );
+                let (mut dwb, mut db) = (vec![0f32; conv.weight_len()], vec![0f32; 4]);
+                conv.weight_gradient(&mut s, gb, &mut dwb, &mut db);
+                dw.iter_mut().zip(&dwb).for_each(|(a, b)| *a += b);
+                conv.input_gradient(&wv, gb, &mut s, &mut dx[b * xs..(b + 1) * xs]);
+            }
+            for ((name, got), want) in [("y", y), ("dx", dx), ("dw", dw)].into_iter().zip(&want) {
+                assert_eq!(got.len(), want.len(), "{set} {name}");
+                let worst = got
+                    .iter()
+                    .zip(want)
+                    .map(|(a, b)| (a - b).abs())
+                    .fold(0f32, f32::max);
+                assert!(worst < 1e-4, "{set} {name}: off by {worst}");
+            }
         }
     }
 }

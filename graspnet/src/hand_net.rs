@@ -67,7 +67,8 @@ fn pieces_mut(mut flat: &mut [f32]) -> [&mut [f32]; 12] {
     })
 }
 
-/// One worker's memory, reused crop after crop.
+/// One thread's memory, reused crop after crop and step after step: a fresh one costs more in
+/// page faults than a crop's arithmetic.
 struct Worker {
     convs: [Scratch; 4],
     /// Each convolution's output after its ReLU.
@@ -137,7 +138,7 @@ impl Worker {
         let mut grads = [(g1w, g1b), (g2w, g2b), (g3w, g3b), (g4w, g4b)];
         for l in (0..CONVS.len()).rev() {
             let (dw, db) = &mut grads[l];
-            CONVS[l].weight_gradient(&self.convs[l], &self.dy[l], dw, db);
+            CONVS[l].weight_gradient(&mut self.convs[l], &self.dy[l], dw, db);
             if l == 0 {
                 break; // a crop needs no gradient
             }
@@ -154,6 +155,15 @@ impl Worker {
     }
 }
 
+thread_local! {
+    static WORKER: std::cell::RefCell<Option<Worker>> = const { std::cell::RefCell::new(None) };
+}
+
+/// Runs `f` with this thread's worker.
+fn with_worker<R>(f: impl FnOnce(&mut Worker) -> R) -> R {
+    WORKER.with_borrow_mut(|w| f(w.get_or_insert_with(Worker::new)))
+}
+
 fn dot(a: &[f32], b: &[f32]) -> f32 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
@@ -168,7 +178,7 @@ pub fn logits(flat: &[f32], crops: &[f32]) -> Vec<f32> {
     let mut out = vec![0f32; crops.len() / crop_len()];
     out.par_iter_mut()
         .zip(crops.par_chunks_exact(crop_len()))
-        .for_each_init(Worker::new, |k, (z, crop)| *z = k.forward(&p, crop));
+        .for_each(|(z, crop)| *z = with_worker(|k| k.forward(&p, crop)));
     out
 }
 
@@ -188,11 +198,13 @@ pub fn gradients(
         .zip(shares.par_iter_mut())
         .zip(crops.par_chunks_exact(crop_len()))
         .enumerate()
-        .for_each_init(Worker::new, |k, (i, ((g, share), crop))| {
-            let z = k.forward(&p, crop);
-            let (l, dz) = loss(i, z);
-            *share = l;
-            k.backward(&p, dz, g);
+        .for_each(|(i, ((g, share), crop))| {
+            with_worker(|k| {
+                let z = k.forward(&p, crop);
+                let (l, dz) = loss(i, z);
+                *share = l;
+                k.backward(&p, dz, g);
+            })
         });
     // Summed in the crops' order, split by parameter so that it runs in parallel too.
     let mut total = vec![0f32; PARAMS];
