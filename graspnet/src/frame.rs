@@ -127,19 +127,25 @@ impl Frame {
     pub fn bilinear(&self, u: f32, v: f32, out: &mut [f32; 3]) {
         let (w, h) = (self.width as i64, self.height as i64);
         let plane = self.width * self.height;
-        let (u0, v0) = (u.floor(), v.floor());
-        let (fu, fv) = (u - u0, v - v0);
-        let (u0, v0) = (u0 as i64, v0 as i64);
+        let (u0, v0) = (floor(u), floor(v));
+        let (fu, fv) = (u - u0 as f32, v - v0 as f32);
         let (x0, x1) = (reflect(u0, w), reflect(u0 + 1, w));
         let (y0, y1) = (reflect(v0, h), reflect(v0 + 1, h));
         let (a, b) = (y0 * self.width, y1 * self.width);
-        for (ch, o) in out.iter_mut().enumerate() {
-            let p = &self.data[ch * plane..(ch + 1) * plane];
+        for (p, o) in self.data.chunks_exact(plane).zip(out) {
             let top = p[a + x0] + (p[a + x1] - p[a + x0]) * fu;
             let bottom = p[b + x0] + (p[b + x1] - p[b + x0]) * fu;
             *o = top + (bottom - top) * fv;
         }
     }
+}
+
+/// `x.floor()` as an integer, for the sample coordinates' range. `f32::floor` is a library
+/// call on the baseline x86-64 target; it was 4% of a training's time.
+#[inline]
+fn floor(x: f32) -> i64 {
+    let t = x as i64;
+    if (t as f32) > x { t - 1 } else { t }
 }
 
 /// Brightness and contrast as the paper perturbs every sample: contrast scales the deviation

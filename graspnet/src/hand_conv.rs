@@ -12,19 +12,22 @@
 
 use crate::conv_kernels::{self, Aligned, GROUP, Kernels, LANES};
 
-/// The convolution's shape: square inputs and kernel, no padding, no groups.
+/// The convolution's shape: a square kernel, no padding, no groups.
 #[derive(Debug, Clone, Copy)]
 pub struct Conv {
     pub c_in: usize,
     pub c_out: usize,
-    pub side: usize,
+    pub height: usize,
+    pub width: usize,
     pub kernel: usize,
     pub stride: usize,
 }
 
 impl Conv {
-    pub fn side_out(&self) -> usize {
-        (self.side - self.kernel) / self.stride + 1
+    /// The output's height and width.
+    pub fn out(&self) -> (usize, usize) {
+        let o = |n: usize| (n - self.kernel) / self.stride + 1;
+        (o(self.height), o(self.width))
     }
 
     fn taps(&self) -> usize {
@@ -32,7 +35,7 @@ impl Conv {
     }
 
     pub fn input_len(&self) -> usize {
-        self.c_in * self.side * self.side
+        self.c_in * self.height * self.width
     }
 
     pub fn output_len(&self) -> usize {
@@ -44,24 +47,29 @@ impl Conv {
     }
 
     fn plane(&self) -> usize {
-        self.side_out() * self.side_out()
+        let (oh, ow) = self.out();
+        oh * ow
     }
 
-    /// Side of one stride phase of an input channel: the pixels `(i*s + py, j*s + px)`.
-    fn phase_side(&self) -> usize {
-        self.side.div_ceil(self.stride)
+    /// Height and width of one stride phase of an input channel: the pixels
+    /// `(i*s + py, j*s + px)`.
+    fn phase(&self) -> (usize, usize) {
+        (
+            self.height.div_ceil(self.stride),
+            self.width.div_ceil(self.stride),
+        )
     }
 
     fn phase_of(&self, ci: usize, py: usize, px: usize) -> usize {
-        let s = self.stride;
-        ((ci * s * s) + py * s + px) * self.phase_side() * self.phase_side()
+        let (s, (ph, pw)) = (self.stride, self.phase());
+        ((ci * s * s) + py * s + px) * ph * pw
     }
 
     /// Length of a tap row: the output's rows at the phases' width, rounded up to whole
-    /// blocks. Each output row is followed by `phase_side - side_out` cells that no output has;
-    /// with them, all of a tap's inputs are one run of the phased input.
+    /// blocks. Each output row is followed by a few cells that no output has; with them, all
+    /// of a tap's inputs are one run of the phased input.
     fn span(&self) -> usize {
-        (self.side_out() * self.phase_side()).next_multiple_of(LANES)
+        (self.out().0 * self.phase().1).next_multiple_of(LANES)
     }
 
     fn groups(&self) -> usize {
@@ -72,16 +80,16 @@ impl Conv {
     fn tap_start(&self, tap: usize) -> usize {
         let (k, s) = (self.kernel, self.stride);
         let (ci, ky, kx) = (tap / (k * k), tap / k % k, tap % k);
-        self.phase_of(ci, ky % s, kx % s) + (ky / s) * self.phase_side() + kx / s
+        self.phase_of(ci, ky % s, kx % s) + (ky / s) * self.phase().1 + kx / s
     }
 
-    /// The input `[c_in, side, side]` split into its stride phases: the phase `(py, px)` of
+    /// The input `[c_in, height, width]` split into its stride phases: the phase `(py, px)` of
     /// channel `ci` holds pixels `(i*s + py, j*s + px)` at `(i, j)`.
     fn split(&self, x: &[f32], phased: &mut [f32]) {
-        let (h, s, ph) = (self.side, self.stride, self.phase_side());
-        for (r, row) in x.chunks_exact(h).enumerate() {
+        let (h, s, pw) = (self.height, self.stride, self.phase().1);
+        for (r, row) in x.chunks_exact(self.width).enumerate() {
             let (ci, y) = (r / h, r % h);
-            let at = |px| self.phase_of(ci, y % s, px) + (y / s) * ph;
+            let at = |px| self.phase_of(ci, y % s, px) + (y / s) * pw;
             if s == 2 {
                 let (even, odd) = (at(0), at(1));
                 for (j, pair) in row.chunks(2).enumerate() {
@@ -102,12 +110,13 @@ impl Conv {
     /// reaches back from an input cell in its phase.
     fn pad(&self) -> usize {
         let r = (self.kernel - 1) / self.stride;
-        r * self.phase_side() + r
+        r * self.phase().1 + r
     }
 
     /// Cells of one phase, rounded up to whole blocks.
     fn phase_span(&self) -> usize {
-        (self.phase_side() * self.phase_side()).next_multiple_of(LANES)
+        let (ph, pw) = self.phase();
+        (ph * pw).next_multiple_of(LANES)
     }
 
     fn padded_len(&self) -> usize {
@@ -119,7 +128,7 @@ impl Conv {
     /// channel, kernel offset `(a*s + py, b*s + px)`) reads input phase cell `(i, j)` from
     /// output cell `(i - a, j - b)`; its kernel index and its start in the padded gradient.
     fn phase_taps(&self) -> Vec<Vec<(usize, usize)>> {
-        let (k, s, ph) = (self.kernel, self.stride, self.phase_side());
+        let (k, s, pw) = (self.kernel, self.stride, self.phase().1);
         let lp = self.padded_len();
         (0..s * s)
             .map(|p| {
@@ -129,7 +138,7 @@ impl Conv {
                     for a in 0..(k - py).div_ceil(s) {
                         for b in 0..(k - px).div_ceil(s) {
                             let index = (a * s + py) * k + b * s + px;
-                            taps.push((c * k * k + index, c * lp + self.pad() - (a * ph + b)));
+                            taps.push((c * k * k + index, c * lp + self.pad() - (a * pw + b)));
                         }
                     }
                 }
@@ -138,15 +147,15 @@ impl Conv {
             .collect()
     }
 
-    /// `dy` `[c_out, o, o]` at the tap rows' width, the extra cells (and channels) zero:
+    /// `dy` `[c_out, out_h, out_w]` at the tap rows' width, the extra cells (and channels) zero:
     /// they then add nothing to any gradient.
     fn widen(&self, dy: &[f32], wide: &mut [f32]) {
-        let (o, ph, span) = (self.side_out(), self.phase_side(), self.span());
+        let ((_, ow), pw, span) = (self.out(), self.phase().1, self.span());
         wide.fill(0.0);
-        for (c, plane) in dy.chunks_exact(o * o).enumerate() {
-            let rows = wide[c * span..].chunks_exact_mut(ph);
-            for (to, from) in rows.zip(plane.chunks_exact(o)) {
-                to[..o].copy_from_slice(from);
+        for (c, plane) in dy.chunks_exact(self.plane()).enumerate() {
+            let rows = wide[c * span..].chunks_exact_mut(pw);
+            for (to, from) in rows.zip(plane.chunks_exact(ow)) {
+                to[..ow].copy_from_slice(from);
             }
         }
     }
@@ -163,11 +172,11 @@ impl Conv {
         }
     }
 
-    /// One sample's output `y` `[c_out, o, o]` (before any activation) for its input `x`
-    /// `[c_in, side, side]`, weights `w` `[c_out, c_in, k, k]` and bias `[c_out]`, all
+    /// One sample's output `y` `[c_out, out_h, out_w]` (before any activation) for its input
+    /// `x` `[c_in, height, width]`, weights `w` `[c_out, c_in, k, k]` and bias `[c_out]`, all
     /// row-major. Leaves the phased input in `s`, for the gradients.
     pub fn forward(&self, x: &[f32], w: &[f32], bias: &[f32], s: &mut Scratch, y: &mut [f32]) {
-        let (o, ph, span, taps) = (self.side_out(), self.phase_side(), self.span(), self.taps());
+        let ((_, ow), pw, span, taps) = (self.out(), self.phase().1, self.span(), self.taps());
         self.split(x, &mut s.phased);
         self.by_group(w, &mut s.w);
         for g in 0..self.groups() {
@@ -175,9 +184,9 @@ impl Conv {
             let out = &mut s.wide[g * GROUP * span..(g + 1) * GROUP * span];
             (s.kernels.forward)(w, &s.starts, &s.phased, span, out);
         }
-        for (c, plane) in y.chunks_exact_mut(o * o).enumerate() {
-            let rows = s.wide[c * span..].chunks_exact(ph);
-            for (to, from) in plane.chunks_exact_mut(o).zip(rows) {
+        for (c, plane) in y.chunks_exact_mut(self.plane()).enumerate() {
+            let rows = s.wide[c * span..].chunks_exact(pw);
+            for (to, from) in plane.chunks_exact_mut(ow).zip(rows) {
                 for (t, v) in to.iter_mut().zip(from) {
                     *t = v + bias[c];
                 }
@@ -206,17 +215,17 @@ impl Conv {
         }
     }
 
-    /// The input's gradient `dx` `[c_in, side, side]` of one sample: per stride phase of the
+    /// The input's gradient `dx` `[c_in, height, width]` of one sample: per stride phase of the
     /// input, the forward kernel over the padded output gradient (each input cell gathers
     /// from the output cells that read it, so nothing is scattered).
     pub fn input_gradient(&self, w: &[f32], dy: &[f32], s: &mut Scratch, dx: &mut [f32]) {
-        let (o, ph, k2) = (self.side_out(), self.phase_side(), self.kernel * self.kernel);
+        let ((_, ow), pw, k2) = (self.out(), self.phase().1, self.kernel * self.kernel);
         let (lp, span, groups) = (self.padded_len(), self.phase_span(), self.c_in.div_ceil(GROUP));
         s.padded.fill(0.0);
-        for (c, plane) in dy.chunks_exact(o * o).enumerate() {
-            let rows = s.padded[c * lp + self.pad()..].chunks_mut(ph);
-            for (to, from) in rows.zip(plane.chunks_exact(o)) {
-                to[..o].copy_from_slice(from);
+        for (c, plane) in dy.chunks_exact(self.plane()).enumerate() {
+            let rows = s.padded[c * lp + self.pad()..].chunks_mut(pw);
+            for (to, from) in rows.zip(plane.chunks_exact(ow)) {
+                to[..ow].copy_from_slice(from);
             }
         }
         for (p, taps) in s.phase_taps.iter().enumerate() {
@@ -234,13 +243,13 @@ impl Conv {
                 (s.kernels.forward)(wt, &starts, &s.padded, span, out);
             }
         }
-        let (h, st) = (self.side, self.stride);
-        for (r, row) in dx.chunks_exact_mut(h).enumerate() {
+        let (h, st) = (self.height, self.stride);
+        for (r, row) in dx.chunks_exact_mut(self.width).enumerate() {
             let (ci, y) = (r / h, r % h);
             // Where row y of channel ci starts in phase (y % st, px).
             let at = |px: usize| {
                 let channel = ((y % st * st + px) * groups + ci / GROUP) * GROUP + ci % GROUP;
-                channel * span + (y / st) * ph
+                channel * span + (y / st) * pw
             };
             for px in 0..st {
                 let from = &s.gathered[at(px)..];
@@ -257,11 +266,17 @@ impl Conv {
 
     /// Scratch for one layer, run by the given kernels.
     pub fn scratch_with(&self, kernels: &'static Kernels) -> Scratch {
-        let (ph, span) = (self.phase_side(), self.span());
+        let ((ph, pw), span) = (self.phase(), self.span());
+        // A tap reaches up to (kernel - 1) / stride cells right of its output cell: the cells
+        // past each output row must take that, or a row's taps would read the next row.
+        assert!(
+            pw - self.out().1 >= (self.kernel - 1) / self.stride,
+            "{self:?}: too narrow"
+        );
         let starts: Vec<usize> = (0..self.taps()).map(|t| self.tap_start(t)).collect();
         // The last taps' rows run a few cells past the last phase.
         let reach = starts.iter().max().map_or(0, |m| m + span);
-        let phases = self.c_in * self.stride * self.stride * ph * ph;
+        let phases = self.c_in * self.stride * self.stride * ph * pw;
         let phase_taps = self.phase_taps();
         let most = phase_taps.iter().map(Vec::len).max().unwrap_or(0);
         let gathered = self.stride * self.stride * self.c_in.div_ceil(GROUP) * GROUP * self.phase_span();
@@ -306,25 +321,26 @@ mod tests {
         let conv = Conv {
             c_in: 3,
             c_out: 4,
-            side: 17,
+            height: 17,
+            width: 20,
             kernel: 5,
             stride: 2,
         };
-        let (n, o) = (3, conv.side_out());
+        let (n, (oh, ow)) = (3, conv.out());
         let device = Device::flex().autodiff();
         let values = |len: usize, m: usize| -> Vec<f32> {
             (0..len).map(|i| ((i * m) % 101) as f32 / 50.0 - 1.0).collect()
         };
         let (xv, wv, bv, gv) = (
-            values(n * 3 * 17 * 17, 37),
+            values(n * 3 * 17 * 20, 37),
             values(4 * 3 * 25, 53),
             values(4, 13),
-            values(n * 4 * o * o, 71),
+            values(n * 4 * oh * ow, 71),
         );
-        let x = Tensor::<4>::from_data(TensorData::new(xv.clone(), [n, 3, 17, 17]), &device).require_grad();
+        let x = Tensor::<4>::from_data(TensorData::new(xv.clone(), [n, 3, 17, 20]), &device).require_grad();
         let w = Tensor::<4>::from_data(TensorData::new(wv.clone(), [4, 3, 5, 5]), &device).require_grad();
         let bias = Tensor::<1>::from_data(TensorData::new(bv.clone(), [4]), &device);
-        let g = Tensor::<4>::from_data(TensorData::new(gv.clone(), [n, 4, o, o]), &device);
+        let g = Tensor::<4>::from_data(TensorData::new(gv.clone(), [n, 4, oh, ow]), &device);
         let options = burn::tensor::ops::ConvOptions::new([2, 2], [0, 0], [1, 1], 1);
         let y_burn = burn::tensor::module::conv2d(x.clone(), w.clone(), Some(bias), options);
         let grads = (y_burn.clone() * g).sum().backward();

@@ -30,7 +30,8 @@ const fn conv(c_in: usize, c_out: usize, side: usize) -> Conv {
     Conv {
         c_in,
         c_out,
-        side,
+        height: side,
+        width: side,
         kernel: 5,
         stride: 2,
     }
@@ -180,6 +181,43 @@ pub fn logits(flat: &[f32], crops: &[f32]) -> Vec<f32> {
         .zip(crops.par_chunks_exact(crop_len()))
         .for_each(|(z, crop)| *z = with_worker(|k| k.forward(&p, crop)));
     out
+}
+
+/// The logits map `[map_h, map_w]` of a whole frame `[3, height, width]` (normalised), as
+/// burn's [`crate::model::GraspNet::forward`] gives it: the pool slides over conv4's output.
+/// For mining hard negatives, 36 frames at a time (crate::hard).
+pub fn map(flat: &[f32], frame: &[f32], height: usize, width: usize) -> (usize, usize, Vec<f32>) {
+    let p = pieces(flat);
+    let (mut x, mut h, mut w) = (frame.to_vec(), height, width);
+    for (l, layer) in CONVS.iter().enumerate() {
+        let conv = Conv {
+            height: h,
+            width: w,
+            ..*layer
+        };
+        let mut y = vec![0f32; conv.output_len()];
+        conv.forward(&x, p[2 * l], p[2 * l + 1], &mut conv.scratch(), &mut y);
+        y.iter_mut().for_each(|v| *v = v.max(0.0));
+        (x, (h, w)) = (y, conv.out());
+    }
+    let side = CELLS.isqrt();
+    let (mh, mw) = ((h + 1).saturating_sub(side), (w + 1).saturating_sub(side));
+    let mut out = Vec::with_capacity(mh * mw);
+    for i in 0..mh {
+        for j in 0..mw {
+            let mut pooled = [0f32; FEATURES];
+            for (m, plane) in pooled.iter_mut().zip(x.chunks_exact(h * w)) {
+                let rows = plane[i * w..].chunks(w).take(side);
+                *m = rows.map(|r| r[j..j + side].iter().sum::<f32>()).sum::<f32>() / CELLS as f32;
+            }
+            let mut hidden = [0f32; HIDDEN];
+            for ((z, wr), b) in hidden.iter_mut().zip(p[8].chunks_exact(FEATURES)).zip(p[9]) {
+                *z = (dot(wr, &pooled) + b).max(0.0);
+            }
+            out.push(dot(p[10], &hidden) + p[11][0]);
+        }
+    }
+    (mh, mw, out)
 }
 
 /// The loss, and its gradient in the parameters (flat order), for a loss that is a sum over

@@ -18,6 +18,7 @@ use crate::map::ActivationMap;
 use crate::model::GraspNet;
 use crate::sampler::Sampler;
 use burn::prelude::*;
+use rayon::prelude::*;
 
 /// Turns of the frame the network is read at: the rotation search's 10-degree step, all round.
 pub const STEP: f32 = 10.0;
@@ -40,20 +41,26 @@ pub struct HardNegative {
 pub fn mine(model: &GraspNet, sampler: &Sampler, device: &Device) -> Vec<HardNegative> {
     let frame = sampler.target();
     let turns = (360.0 / STEP).round() as usize;
-    let mut found = Vec::new();
-    for k in 0..turns {
-        let angle = crate::symmetry::wrap(-180.0 + STEP * k as f32);
-        let map = ActivationMap::of(model, &frame.turned(angle), device);
-        for i in 0..map.height {
-            for j in 0..map.width {
-                let score = map.at(i, j);
-                let centre = frame.point_of_turned(angle, ActivationMap::cell_centre(i, j));
-                if score > FLOOR && sampler.is_clearly_negative(centre, angle, CLEAR) {
-                    found.push(HardNegative { centre, angle, score });
+    // One turn per task, collected in turn order: the same list however rayon splits it.
+    let per_turn: Vec<Vec<HardNegative>> = (0..turns)
+        .into_par_iter()
+        .map(|k| {
+            let angle = crate::symmetry::wrap(-180.0 + STEP * k as f32);
+            let map = ActivationMap::of(model, &frame.turned(angle), device);
+            let mut found = Vec::new();
+            for i in 0..map.height {
+                for j in 0..map.width {
+                    let score = map.at(i, j);
+                    let centre = frame.point_of_turned(angle, ActivationMap::cell_centre(i, j));
+                    if score > FLOOR && sampler.is_clearly_negative(centre, angle, CLEAR) {
+                        found.push(HardNegative { centre, angle, score });
+                    }
                 }
             }
-        }
-    }
+            found
+        })
+        .collect();
+    let mut found: Vec<HardNegative> = per_turn.into_iter().flatten().collect();
     found.sort_by(|a, b| b.score.total_cmp(&a.score));
     found
 }

@@ -24,6 +24,13 @@ impl ActivationMap {
     /// GraspNet's map of a whole frame.
     pub fn of(model: &GraspNet, frame: &Frame, device: &Device) -> Self {
         let input: Vec<f32> = frame.data.iter().map(|v| (v - PIXEL_MEAN) / PIXEL_STD).collect();
+        let sigmoid = |z: f32| 1.0 / (1.0 + (-z).exp());
+        if *device == Device::flex() {
+            let (height, width, logits) =
+                crate::hand_net::map(&model.flat(), &input, frame.height, frame.width);
+            let data = logits.into_iter().map(sigmoid).collect();
+            return Self { width, height, data };
+        }
         let device = device.clone().without_autodiff();
         let x = Tensor::<4>::from_data(TensorData::new(input, [1, 3, frame.height, frame.width]), &device);
         let data = crate::model::to_vec(burn::tensor::activation::sigmoid(model.valid().forward(x)));

@@ -239,6 +239,25 @@ mod tests {
     }
 
     #[test]
+    fn the_frame_map_by_hand_is_burns() {
+        let d = Device::flex();
+        d.seed(4);
+        let net = GraspNet::new(&d);
+        let (h, w) = (170, 203);
+        let frame: Vec<f32> = (0..3 * h * w)
+            .map(|i| ((i * 7919) % 4001) as f32 / 1000.0 - 2.0)
+            .collect();
+        let x = Tensor::<4>::from_data(TensorData::new(frame.clone(), [1, 3, h, w]), &d);
+        let by_burn = to_vec(net.forward(x));
+        let (mh, mw, by_hand) = crate::hand_net::map(&net.flat(), &frame, h, w);
+        assert_eq!((mh, mw), (map_size(h), map_size(w)));
+        assert_eq!(by_hand.len(), by_burn.len());
+        for (a, b) in by_burn.iter().zip(&by_hand) {
+            assert!((a - b).abs() < 1e-4, "burn {a}, by hand {b}");
+        }
+    }
+
+    #[test]
     fn flat_parameters_round_trip() {
         let d = Device::flex();
         let net = GraspNet::new(&d);
