@@ -8,10 +8,11 @@
 //! receptive field in the crop (see model.rs), so the crop's sample point is exactly what a map
 //! cell of the full-frame activation map is centred on.
 //!
-//! Sampling is bilinear. Outside the frame the image is mirrored (reflect, edge pixel not
+//! Sampling is bilinear. Outside the frame the image is mirrored (symmetric, the edge pixel
 //! repeated): a crop near the border sees mirrored table, not a flat colour the network could
 //! learn as "negative". Positives (centre crops) never reach the border.
 
+use crate::bilinear::{self, BLOCK};
 use crate::model::{CROP, CROP_CENTRE};
 
 #[derive(Debug, Clone, PartialEq)]
@@ -69,20 +70,8 @@ fn reflect(i: i64, n: i64) -> usize {
 
 /// Writes the `CROP`x`CROP` crop at `(cu, cv)` turned `angle_deg` into `out` (planar RGB).
 pub fn crop_into(frame: &Frame, cu: f32, cv: f32, angle_deg: f32, out: &mut [f32]) {
-    let (s, c) = angle_deg.to_radians().sin_cos();
-    let n = CROP * CROP;
-    let mut pixel = [0.0; 3];
-    for i in 0..CROP {
-        let dy = i as f32 - CROP_CENTRE;
-        for j in 0..CROP {
-            let dx = j as f32 - CROP_CENTRE;
-            // counter-clockwise as seen with v pointing down
-            frame.bilinear(cu + c * dx + s * dy, cv - s * dx + c * dy, &mut pixel);
-            for (ch, p) in pixel.iter().enumerate() {
-                out[ch * n + i * CROP + j] = *p;
-            }
-        }
-    }
+    let pivot = (CROP_CENTRE, CROP_CENTRE);
+    frame.resample((cu, cv), angle_deg, (CROP, CROP), pivot, bilinear::best(), out);
 }
 
 impl Frame {
@@ -90,25 +79,58 @@ impl Frame {
     /// (x, y) samples `centre + R(angle) * ((x, y) - centre)`. Map cell (i, j) of the turned
     /// frame sees what the crop at that cell's frame point, turned `angle_deg`, sees.
     pub fn turned(&self, angle_deg: f32) -> Frame {
-        let (s, c) = angle_deg.to_radians().sin_cos();
         let (cu, cv) = self.centre();
-        let n = self.width * self.height;
-        let mut data = vec![0.0; 3 * n];
-        let mut pixel = [0.0; 3];
-        for y in 0..self.height {
-            let dy = y as f32 - cv;
-            for x in 0..self.width {
-                let dx = x as f32 - cu;
-                self.bilinear(cu + c * dx + s * dy, cv - s * dx + c * dy, &mut pixel);
-                for (ch, p) in pixel.iter().enumerate() {
-                    data[ch * n + y * self.width + x] = *p;
-                }
-            }
-        }
+        let mut data = vec![0.0; self.data.len()];
+        let size = (self.width, self.height);
+        self.resample((cu, cv), angle_deg, size, (cu, cv), bilinear::best(), &mut data);
         Frame {
             width: self.width,
             height: self.height,
             data,
+        }
+    }
+
+    /// Writes `out` (planar RGB, `width` x `height`): its pixel `(x, y)` samples this frame at
+    /// `(cu, cv) + R(angle) * ((x, y) - pivot)`, counter-clockwise as seen with v pointing
+    /// down. Rows go [`bilinear::BLOCK`] pixels at a time through `kernel`.
+    fn resample(
+        &self,
+        (cu, cv): (f32, f32),
+        angle_deg: f32,
+        (width, height): (usize, usize),
+        pivot: (f32, f32),
+        kernel: bilinear::Kernel,
+        out: &mut [f32],
+    ) {
+        let (s, c) = angle_deg.to_radians().sin_cos();
+        let n = width * height;
+        let (r, rest) = out.split_at_mut(n);
+        let (g, b) = rest.split_at_mut(n);
+        let (mut us, mut vs) = ([0f32; BLOCK], [0f32; BLOCK]);
+        let mut pixel = [0f32; 3];
+        for y in 0..height {
+            let dy = y as f32 - pivot.1;
+            let row = y * width;
+            let mut x = 0;
+            while x + BLOCK <= width {
+                for l in 0..BLOCK {
+                    let dx = (x + l) as f32 - pivot.0;
+                    (us[l], vs[l]) = (cu + c * dx + s * dy, cv - s * dx + c * dy);
+                }
+                let at = row + x..row + x + BLOCK;
+                kernel(
+                    self,
+                    &us,
+                    &vs,
+                    [&mut r[at.clone()], &mut g[at.clone()], &mut b[at]],
+                );
+                x += BLOCK;
+            }
+            for x in x..width {
+                let dx = x as f32 - pivot.0;
+                self.bilinear(cu + c * dx + s * dy, cv - s * dx + c * dy, &mut pixel);
+                (r[row + x], g[row + x], b[row + x]) = (pixel[0], pixel[1], pixel[2]);
+            }
         }
     }
 

@@ -12,6 +12,7 @@
 //! - [`scene`]: held-out scenes rendered by the simulator, with ground truth
 
 pub mod atomic;
+pub mod bilinear;
 pub mod conv_kernels;
 pub mod demo;
 pub mod frame;

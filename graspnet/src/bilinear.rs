@@ -1,0 +1,143 @@
+//! Bilinear samples of a frame, [`BLOCK`] points at a time: the training crops and the turned
+//! frames of hard-negative mining.
+//!
+//! Why: drawing a batch of 64 crops took 17 ms of CPU one point at a time, more than half of
+//! what the training step itself takes on both cores (docs/benchmarks.md). With AVX-512 the
+//! four neighbours of 16 points are gathered at once. The arithmetic is the point-at-a-time
+//! code's, in its order and without fused multiply-adds, so the samples are the same bits
+//! on every machine. A block with a point near the edge (where the frame is mirrored) takes
+//! the point-at-a-time path.
+
+use crate::frame::Frame;
+
+pub const BLOCK: usize = 16;
+
+/// Samples of `frame` at the points `(u[l], v[l])`: channel `ch` of point `l` into `out[ch][l]`.
+pub type Kernel = fn(&Frame, &[f32; BLOCK], &[f32; BLOCK], [&mut [f32]; 3]);
+
+fn plain(frame: &Frame, u: &[f32; BLOCK], v: &[f32; BLOCK], out: [&mut [f32]; 3]) {
+    let [r, g, b] = out;
+    let mut pixel = [0f32; 3];
+    for l in 0..BLOCK {
+        frame.bilinear(u[l], v[l], &mut pixel);
+        (r[l], g[l], b[l]) = (pixel[0], pixel[1], pixel[2]);
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+mod avx512 {
+    use super::{BLOCK, Frame};
+    use std::arch::x86_64::*;
+
+    #[target_feature(enable = "avx512f")]
+    fn gathered(frame: &Frame, us: &[f32; BLOCK], vs: &[f32; BLOCK], out: [&mut [f32]; 3]) {
+        let (w, h) = (frame.width, frame.height);
+        // SAFETY: loads of BLOCK values from arrays of BLOCK; the gathers read cells
+        // (x0 + {0, 1}, y0 + {0, 1}) of each plane, inside the frame by the check before them.
+        unsafe {
+            let (u, v) = (_mm512_loadu_ps(us.as_ptr()), _mm512_loadu_ps(vs.as_ptr()));
+            const DOWN: i32 = _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC;
+            let (u0, v0) = (_mm512_roundscale_ps::<DOWN>(u), _mm512_roundscale_ps::<DOWN>(v));
+            let inside = _mm512_cmp_ps_mask::<_CMP_GE_OQ>(u0, _mm512_setzero_ps())
+                & _mm512_cmp_ps_mask::<_CMP_LE_OQ>(u0, _mm512_set1_ps(w as f32 - 2.0))
+                & _mm512_cmp_ps_mask::<_CMP_GE_OQ>(v0, _mm512_setzero_ps())
+                & _mm512_cmp_ps_mask::<_CMP_LE_OQ>(v0, _mm512_set1_ps(h as f32 - 2.0));
+            if inside != 0xffff || w * h * 3 > i32::MAX as usize {
+                return super::plain(frame, us, vs, out);
+            }
+            let (fu, fv) = (_mm512_sub_ps(u, u0), _mm512_sub_ps(v, v0));
+            let (x0, y0) = (_mm512_cvttps_epi32(u0), _mm512_cvttps_epi32(v0));
+            let at = _mm512_add_epi32(_mm512_mullo_epi32(y0, _mm512_set1_epi32(w as i32)), x0);
+            let (one, down) = (_mm512_set1_epi32(1), _mm512_set1_epi32(w as i32));
+            let (at_r, at_d) = (_mm512_add_epi32(at, one), _mm512_add_epi32(at, down));
+            let at_dr = _mm512_add_epi32(at_d, one);
+            let lerp =
+                |a: __m512, b: __m512, f: __m512| _mm512_add_ps(a, _mm512_mul_ps(_mm512_sub_ps(b, a), f));
+            for (plane, o) in frame.data.chunks_exact(w * h).zip(out) {
+                assert!(o.len() >= BLOCK, "an output block");
+                let p = plane.as_ptr();
+                let top = lerp(
+                    _mm512_i32gather_ps::<4>(at, p),
+                    _mm512_i32gather_ps::<4>(at_r, p),
+                    fu,
+                );
+                let bottom = lerp(
+                    _mm512_i32gather_ps::<4>(at_d, p),
+                    _mm512_i32gather_ps::<4>(at_dr, p),
+                    fu,
+                );
+                _mm512_storeu_ps(o.as_mut_ptr(), lerp(top, bottom, fv));
+            }
+        }
+    }
+
+    pub fn kernel(frame: &Frame, u: &[f32; BLOCK], v: &[f32; BLOCK], out: [&mut [f32]; 3]) {
+        // SAFETY: `best` hands this out only where the CPU has AVX-512.
+        unsafe { gathered(frame, u, v, out) }
+    }
+}
+
+/// The kernel for the best instruction set this CPU has.
+pub fn best() -> Kernel {
+    static BEST: std::sync::OnceLock<Kernel> = std::sync::OnceLock::new();
+    *BEST.get_or_init(|| {
+        #[cfg(target_arch = "x86_64")]
+        if std::is_x86_feature_detected!("avx512f") {
+            return avx512::kernel;
+        }
+        plain
+    })
+}
+
+/// Every kernel this CPU can run, the plain one first: for tests.
+pub fn runnable() -> Vec<Kernel> {
+    let mut out: Vec<Kernel> = vec![plain];
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx512f") {
+        out.push(avx512::kernel);
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_kernel_gives_the_point_at_a_time_samples_bit_for_bit() {
+        let (width, height) = (97, 61);
+        let data = (0..3 * width * height)
+            .map(|i| ((i * 7919) % 1009) as f32 / 1009.0)
+            .collect();
+        let frame = Frame { width, height, data };
+        // Blocks well inside, blocks that touch the edges, and blocks partly outside.
+        for (k, (cu, cv, step)) in [
+            (40.3, 30.7, 0.37),
+            (0.2, 59.5, 1.9),
+            (-3.5, 10.0, 0.8),
+            (80.0, 2.0, 1.01),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            let us: [f32; BLOCK] = std::array::from_fn(|l| cu + step * l as f32);
+            let vs: [f32; BLOCK] = std::array::from_fn(|l| cv - 0.3 * step * l as f32);
+            let want: Vec<[f32; 3]> = (0..BLOCK)
+                .map(|l| {
+                    let mut p = [0f32; 3];
+                    frame.bilinear(us[l], vs[l], &mut p);
+                    p
+                })
+                .collect();
+            for kernel in runnable() {
+                let mut out = [[0f32; BLOCK]; 3];
+                let [r, g, b] = &mut out;
+                kernel(&frame, &us, &vs, [r, g, b]);
+                for (l, w) in want.iter().enumerate() {
+                    let got = [out[0][l], out[1][l], out[2][l]];
+                    assert_eq!(got.map(f32::to_bits), w.map(f32::to_bits), "block {k}, point {l}");
+                }
+            }
+        }
+    }
+}
