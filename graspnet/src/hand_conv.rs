@@ -91,12 +91,16 @@ impl Conv {
             let (ci, y) = (r / h, r % h);
             let at = |px| self.phase_of(ci, y % s, px) + (y / s) * pw;
             if s == 2 {
-                let (even, odd) = (at(0), at(1));
-                for (j, pair) in row.chunks(2).enumerate() {
-                    phased[even + j] = pair[0];
-                    if let Some(v) = pair.get(1) {
-                        phased[odd + j] = *v;
-                    }
+                // Whole pairs, so that the compiler can vectorise the deinterleave.
+                let pairs = row.len() / 2;
+                let (before, odd) = phased.split_at_mut(at(1));
+                let even = &mut before[at(0)..at(0) + row.len().div_ceil(2)];
+                let halves = even.iter_mut().zip(&mut odd[..pairs]);
+                for ((e, o), pair) in halves.zip(row.chunks_exact(2)) {
+                    (*e, *o) = (pair[0], pair[1]);
+                }
+                if row.len() % 2 == 1 {
+                    even[pairs] = row[row.len() - 1];
                 }
             } else {
                 for (x, v) in row.iter().enumerate() {
