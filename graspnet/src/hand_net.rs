@@ -264,6 +264,40 @@ pub fn bce(labels: &[f32]) -> impl Fn(usize, f32) -> (f32, f32) + Sync + '_ {
         let y = labels[i];
         let loss = z.max(0.0) - z * y + (-z.abs()).exp().ln_1p();
         let p = 1.0 / (1.0 + (-z).exp());
-        (loss / n, (p - y) / n)
+        let dz = (p - y) / n;
+        // A crop the network is sure of has a derivative so small that its products through
+        // the layers are denormal floats, each of which costs the CPU a hundred cycles or
+        // more: the red cube's single recipe took 12.9 s instead of 9.2. At that size it moves
+        // no weight (Adam divides by at least 1e-8), so it is taken as zero.
+        (loss / n, if dz.abs() < TINY { 0.0 } else { dz })
+    }
+}
+
+/// Loss derivatives below this are taken as zero ([`bce`]).
+pub const TINY: f32 = 1e-20;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bce_is_the_stable_form_and_a_sure_crop_adds_nothing() {
+        let labels = [0.0, 1.0];
+        let loss = bce(&labels);
+        let sigmoid = |z: f32| 1.0 / (1.0 + (-z).exp());
+        for (i, z) in [(0, 2.0f32), (1, 2.0), (0, -3.0), (1, -3.0)] {
+            let (l, d) = loss(i, z);
+            let p = sigmoid(z);
+            let want = -(labels[i] * p.ln() + (1.0 - labels[i]) * (1.0 - p).ln()) / 2.0;
+            assert!((l - want).abs() < 1e-6, "loss at {z}: {l} against {want}");
+            assert!((d - (p - labels[i]) / 2.0).abs() < 1e-7, "derivative at {z}");
+        }
+        // A negative scored -95 has sigmoid 5e-42, a denormal: its derivative is zero.
+        let (l, d) = loss(0, -95.0);
+        assert!(l < 1e-30 && d == 0.0, "loss {l}, derivative {d}");
+        assert!(
+            loss(0, -30.0).1.is_normal(),
+            "a merely confident crop still counts"
+        );
     }
 }
