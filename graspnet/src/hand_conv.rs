@@ -164,27 +164,44 @@ impl Conv {
         }
     }
 
-    /// Weights `[c_out, taps]` as the kernels take them: per group of channels, `[taps][GROUP]`.
-    fn by_group(&self, w: &[f32], out: &mut [f32]) {
-        let taps = self.taps();
-        out.fill(0.0);
+    /// Weights `w` `[c_out, c_in, k, k]` laid out for the kernels; once per step, not per
+    /// sample.
+    pub fn weights(&self, w: &[f32]) -> Weights {
+        let (taps, k2, groups_in) = (self.taps(), self.kernel * self.kernel, self.c_in.div_ceil(GROUP));
+        assert_eq!(w.len(), self.weight_len(), "{self:?}: weights");
+        let mut grouped = vec![0f32; self.groups() * taps * GROUP];
         for (c, row) in w.chunks_exact(taps).enumerate() {
             let (g, k) = (c / GROUP, c % GROUP);
             for (t, v) in row.iter().enumerate() {
-                out[(g * taps + t) * GROUP + k] = *v;
+                grouped[(g * taps + t) * GROUP + k] = *v;
             }
         }
+        let phases = self
+            .phase_taps()
+            .iter()
+            .map(|taps| {
+                let mut out = vec![0f32; groups_in * taps.len() * GROUP];
+                for (t, &(index, _)) in taps.iter().enumerate() {
+                    let (c, kk) = (index / k2, index % k2);
+                    for ci in 0..self.c_in {
+                        let (g, j) = (ci / GROUP, ci % GROUP);
+                        out[(g * taps.len() + t) * GROUP + j] = w[(c * self.c_in + ci) * k2 + kk];
+                    }
+                }
+                out
+            })
+            .collect();
+        Weights { grouped, phases }
     }
 
     /// One sample's output `y` `[c_out, out_h, out_w]` (before any activation) for its input
-    /// `x` `[c_in, height, width]`, weights `w` `[c_out, c_in, k, k]` and bias `[c_out]`, all
+    /// `x` `[c_in, height, width]`, weights `w` ([`Self::weights`]) and bias `[c_out]`, all
     /// row-major. Leaves the phased input in `s`, for the gradients.
-    pub fn forward(&self, x: &[f32], w: &[f32], bias: &[f32], s: &mut Scratch, y: &mut [f32]) {
+    pub fn forward(&self, x: &[f32], w: &Weights, bias: &[f32], s: &mut Scratch, y: &mut [f32]) {
         let ((_, ow), pw, span, taps) = (self.out(), self.phase().1, self.span(), self.taps());
         self.split(x, &mut s.phased);
-        self.by_group(w, &mut s.w);
         for g in 0..self.groups() {
-            let w = &s.w[g * taps * GROUP..(g + 1) * taps * GROUP];
+            let w = &w.grouped[g * taps * GROUP..(g + 1) * taps * GROUP];
             let out = &mut s.wide[g * GROUP * span..(g + 1) * GROUP * span];
             (s.kernels.forward)(w, &s.starts, &s.phased, span, out);
         }
@@ -222,8 +239,8 @@ impl Conv {
     /// The input's gradient `dx` `[c_in, height, width]` of one sample: per stride phase of the
     /// input, the forward kernel over the padded output gradient (each input cell gathers
     /// from the output cells that read it, so nothing is scattered).
-    pub fn input_gradient(&self, w: &[f32], dy: &[f32], s: &mut Scratch, dx: &mut [f32]) {
-        let ((_, ow), pw, k2) = (self.out(), self.phase().1, self.kernel * self.kernel);
+    pub fn input_gradient(&self, w: &Weights, dy: &[f32], s: &mut Scratch, dx: &mut [f32]) {
+        let ((_, ow), pw) = (self.out(), self.phase().1);
         let (lp, span, groups) = (self.padded_len(), self.phase_span(), self.c_in.div_ceil(GROUP));
         s.padded.fill(0.0);
         for (c, plane) in dy.chunks_exact(self.plane()).enumerate() {
@@ -232,19 +249,12 @@ impl Conv {
                 to[..ow].copy_from_slice(from);
             }
         }
-        for (p, taps) in s.phase_taps.iter().enumerate() {
-            let starts: Vec<usize> = taps.iter().map(|t| t.1).collect();
+        for (p, (starts, w)) in s.phase_starts.iter().zip(&w.phases).enumerate() {
+            let per_group = starts.len() * GROUP;
             for g in 0..groups {
-                let wt = &mut s.w[..taps.len() * GROUP];
-                wt.fill(0.0);
-                for (t, &(index, _)) in taps.iter().enumerate() {
-                    let (c, kk) = (index / k2, index % k2);
-                    for (j, ci) in (g * GROUP..self.c_in.min((g + 1) * GROUP)).enumerate() {
-                        wt[t * GROUP + j] = w[(c * self.c_in + ci) * k2 + kk];
-                    }
-                }
                 let out = &mut s.gathered[(p * groups + g) * GROUP * span..][..GROUP * span];
-                (s.kernels.forward)(wt, &starts, &s.padded, span, out);
+                let w = &w[g * per_group..(g + 1) * per_group];
+                (s.kernels.forward)(w, starts, &s.padded, span, out);
             }
         }
         let (h, st) = (self.height, self.stride);
@@ -281,20 +291,31 @@ impl Conv {
         // The last taps' rows run a few cells past the last phase.
         let reach = starts.iter().max().map_or(0, |m| m + span);
         let phases = self.c_in * self.stride * self.stride * ph * pw;
-        let phase_taps = self.phase_taps();
-        let most = phase_taps.iter().map(Vec::len).max().unwrap_or(0);
+        let phase_starts = self
+            .phase_taps()
+            .iter()
+            .map(|t| t.iter().map(|t| t.1).collect())
+            .collect();
         let gathered = self.stride * self.stride * self.c_in.div_ceil(GROUP) * GROUP * self.phase_span();
         Scratch {
             kernels,
             phased: vec![0f32; phases.max(reach)],
             starts,
-            w: vec![0f32; (self.groups() * self.taps()).max(most) * GROUP],
+            w: vec![0f32; self.groups() * self.taps() * GROUP],
             wide: Aligned::zeros(self.groups() * GROUP * span),
             padded: vec![0f32; self.c_out * self.padded_len()],
-            phase_taps,
+            phase_starts,
             gathered: vec![0f32; gathered],
         }
     }
+}
+
+/// A layer's weights as the kernels take them: by group of [`GROUP`] output channels
+/// `[taps][GROUP]` for the layer, and per input phase, by group of input channels, for its
+/// input gradient.
+pub struct Weights {
+    grouped: Vec<f32>,
+    phases: Vec<Vec<f32>>,
 }
 
 /// One layer's working memory for one sample at a time: kept per worker, since fresh buffers
@@ -304,13 +325,14 @@ pub struct Scratch {
     phased: Vec<f32>,
     /// Where each tap's row starts in `phased`.
     starts: Vec<usize>,
-    /// Weights, or their gradient, by group ([`Conv::by_group`]).
+    /// The weight gradient by group, as the kernel gives it.
     w: Vec<f32>,
     /// The output, or its gradient, at the tap rows' width.
     wide: Aligned,
     /// The output's gradient, each channel behind [`Conv::pad`] zeros at the phases' width.
     padded: Vec<f32>,
-    phase_taps: Vec<Vec<(usize, usize)>>,
+    /// Per input phase, where the input gradient's taps start in `padded`.
+    phase_starts: Vec<Vec<usize>>,
     /// The input's gradient, phase by phase.
     gathered: Vec<f32>,
 }
@@ -359,6 +381,7 @@ mod tests {
         // weight gradient summed over them.
         for (set, kernels) in conv_kernels::runnable() {
             let mut s = conv.scratch_with(kernels);
+            let weights = conv.weights(&wv);
             let (mut y, mut dx) = (
                 vec![0f32; n * conv.output_len()],
                 vec![0f32; n * conv.input_len()],
@@ -369,7 +392,7 @@ mod tests {
                 let gb = &gv[b * ys..(b + 1) * ys];
                 conv.forward(
                     &xv[b * xs..(b + 1) * xs],
-                    &wv,
+                    &weights,
                     &bv,
                     &mut s,
                     &mut y[b * ys..(b + 1) * ys],
@@ -377,7 +400,7 @@ mod tests {
                 let (mut dwb, mut db) = (vec![0f32; conv.weight_len()], vec![0f32; 4]);
                 conv.weight_gradient(&mut s, gb, &mut dwb, &mut db);
                 dw.iter_mut().zip(&dwb).for_each(|(a, b)| *a += b);
-                conv.input_gradient(&wv, gb, &mut s, &mut dx[b * xs..(b + 1) * xs]);
+                conv.input_gradient(&weights, gb, &mut s, &mut dx[b * xs..(b + 1) * xs]);
             }
             for ((name, got), want) in [("y", y), ("dx", dx), ("dw", dw)].into_iter().zip(&want) {
                 assert_eq!(got.len(), want.len(), "{set} {name}");

@@ -10,7 +10,7 @@
 //! The convolutions are [`crate::hand_conv`]'s; the pool and the two 1x1 layers are a few
 //! dozen products, written out.
 
-use crate::hand_conv::{Conv, Scratch};
+use crate::hand_conv::{Conv, Scratch, Weights};
 use crate::model::CROP;
 use rayon::prelude::*;
 
@@ -92,11 +92,12 @@ impl Worker {
     }
 
     /// The crop's logit; leaves what the backward pass needs.
-    fn forward(&mut self, p: &[&[f32]; 12], crop: &[f32]) -> f32 {
+    fn forward(&mut self, net: &Net, crop: &[f32]) -> f32 {
+        let p = &net.p;
         for (l, conv) in CONVS.iter().enumerate() {
             let (before, from) = self.h.split_at_mut(l);
             let x = before.last().map_or(crop, |h| h.as_slice());
-            conv.forward(x, p[2 * l], p[2 * l + 1], &mut self.convs[l], &mut from[0]);
+            conv.forward(x, &net.convs[l], p[2 * l + 1], &mut self.convs[l], &mut from[0]);
             from[0].iter_mut().for_each(|v| *v = v.max(0.0));
         }
         for (m, cells) in self.pooled.iter_mut().zip(self.h[3].chunks_exact(CELLS)) {
@@ -109,7 +110,8 @@ impl Worker {
     }
 
     /// The crop's gradient `g` (flat order) for the loss's derivative `dz` in its logit.
-    fn backward(&mut self, p: &[&[f32]; 12], dz: f32, g: &mut [f32]) {
+    fn backward(&mut self, net: &Net, dz: f32, g: &mut [f32]) {
+        let p = &net.p;
         let g = pieces_mut(g);
         let [g1w, g1b, g2w, g2b, g3w, g3b, g4w, g4b, gf1w, gf1b, gf2w, gf2b] = g;
         gf2b[0] = dz;
@@ -145,7 +147,7 @@ impl Worker {
             }
             let (before, from) = self.dy.split_at_mut(l);
             let dx = &mut before[l - 1];
-            CONVS[l].input_gradient(p[2 * l], &from[0], &mut self.convs[l], dx);
+            CONVS[l].input_gradient(&net.convs[l], &from[0], &mut self.convs[l], dx);
             // Through the ReLU after the layer before: its output's sign.
             for (d, h) in dx.iter_mut().zip(&self.h[l - 1]) {
                 if *h <= 0.0 {
@@ -173,13 +175,28 @@ fn crop_len() -> usize {
     CONVS[0].input_len()
 }
 
+/// The parameters of one step: as they lie in the flat vector, and the convolutions' weights
+/// laid out for their kernels.
+struct Net<'a> {
+    p: [&'a [f32]; 12],
+    convs: [Weights; 4],
+}
+
+impl<'a> Net<'a> {
+    fn new(flat: &'a [f32]) -> Self {
+        let p = pieces(flat);
+        let convs = std::array::from_fn(|l| CONVS[l].weights(p[2 * l]));
+        Self { p, convs }
+    }
+}
+
 /// The logit of each crop (`[n, 3, CROP, CROP]`, normalised) under parameters `flat`.
 pub fn logits(flat: &[f32], crops: &[f32]) -> Vec<f32> {
-    let p = pieces(flat);
+    let net = Net::new(flat);
     let mut out = vec![0f32; crops.len() / crop_len()];
     out.par_iter_mut()
         .zip(crops.par_chunks_exact(crop_len()))
-        .for_each(|(z, crop)| *z = with_worker(|k| k.forward(&p, crop)));
+        .for_each(|(z, crop)| *z = with_worker(|k| k.forward(&net, crop)));
     out
 }
 
@@ -196,7 +213,8 @@ pub fn map(flat: &[f32], frame: &[f32], height: usize, width: usize) -> (usize, 
             ..*layer
         };
         let mut y = vec![0f32; conv.output_len()];
-        conv.forward(&x, p[2 * l], p[2 * l + 1], &mut conv.scratch(), &mut y);
+        let weights = conv.weights(p[2 * l]);
+        conv.forward(&x, &weights, p[2 * l + 1], &mut conv.scratch(), &mut y);
         y.iter_mut().for_each(|v| *v = v.max(0.0));
         (x, (h, w)) = (y, conv.out());
     }
@@ -227,7 +245,7 @@ pub fn gradients(
     crops: &[f32],
     loss: impl Fn(usize, f32) -> (f32, f32) + Sync,
 ) -> (f32, Vec<f32>) {
-    let p = pieces(flat);
+    let net = Net::new(flat);
     let n = crops.len() / crop_len();
     let mut per_crop = vec![0f32; n * PARAMS];
     let mut shares = vec![0f32; n];
@@ -238,10 +256,10 @@ pub fn gradients(
         .enumerate()
         .for_each(|(i, ((g, share), crop))| {
             with_worker(|k| {
-                let z = k.forward(&p, crop);
+                let z = k.forward(&net, crop);
                 let (l, dz) = loss(i, z);
                 *share = l;
-                k.backward(&p, dz, g);
+                k.backward(&net, dz, g);
             })
         });
     // Summed in the crops' order, split by parameter so that it runs in parallel too.

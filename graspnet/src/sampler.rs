@@ -351,8 +351,12 @@ impl<'a> Sampler<'a> {
             _ => crop_into(frame, spec.centre.0, spec.centre.1, spec.angle, out),
         }
         brightness_contrast(out, spec.brightness, spec.contrast);
+        // A multiplication: the standard deviation is a power of two, so the same bits as
+        // the division, at a fraction of its cost.
+        const SCALE: f32 = 1.0 / PIXEL_STD;
+        const _: () = assert!(PIXEL_STD.to_bits() & 0x007f_ffff == 0, "a power of two");
         for v in out.iter_mut() {
-            *v = (*v - PIXEL_MEAN) / PIXEL_STD;
+            *v = (*v - PIXEL_MEAN) * SCALE;
         }
     }
 
