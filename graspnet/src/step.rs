@@ -19,7 +19,7 @@ pub fn gradients(
 ) -> (f32, GradientsParams) {
     let device = model.device();
     if device != Device::flex() {
-        return by_burn(model, crops, loss, &device);
+        return by_burn(model, crops, loss);
     }
     let (value, flat) = hand_net::gradients(&model.flat(), crops, loss);
     let inner = device.without_autodiff();
@@ -47,14 +47,14 @@ pub fn gradients(
     (value, params)
 }
 
-/// burn's backward pass, from the logits' gradients: `sum(logits * dz)`, `dz` held constant,
-/// has the loss's gradient.
-fn by_burn(
+/// The same by burn's backward pass, on any device (the step on a GPU), from the logits'
+/// derivatives: `sum(logits * dz)`, `dz` held constant, has the loss's gradient.
+pub fn by_burn(
     model: &GraspNet,
     crops: &[f32],
     loss: impl Fn(usize, f32) -> (f32, f32),
-    device: &Device,
 ) -> (f32, GradientsParams) {
+    let device = &model.device();
     let n = crops.len() / (3 * CROP * CROP);
     let x = Tensor::<4>::from_data(TensorData::new(crops.to_vec(), [n, 3, CROP, CROP]), device);
     let logits = model.forward(x).reshape([n]);

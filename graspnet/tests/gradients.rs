@@ -102,13 +102,21 @@ fn the_step_gives_the_gradients_of_burns_backward_pass() {
         .with_logits(true)
         .init(&device);
     let (value, ours) = graspnet::step::gradients(&model, &crops, graspnet::hand_net::bce(&labels));
-    let x = Tensor::<4>::from_data(TensorData::new(crops, [16, 3, CROP, CROP]), &device);
+    let x = Tensor::<4>::from_data(TensorData::new(crops.clone(), [16, 3, CROP, CROP]), &device);
     let y: Vec<i64> = labels.iter().map(|&l| l as i64).collect();
     let y = Tensor::<2, Int>::from_data(TensorData::new(y, [16, 1]), &device);
     let loss = bce.forward(model.forward(x).reshape([16, 1]), y);
     assert!((value - loss.clone().into_scalar::<f32>()).abs() < 1e-5);
     let burns = burn::optim::GradientsParams::from_grads(loss.backward(), &model);
+    // The GPU's path, run here on the CPU: burn's backward pass from the step's own loss.
+    let (gpu_value, gpu) = graspnet::step::by_burn(&model, &crops, graspnet::hand_net::bce(&labels));
+    assert!((value - gpu_value).abs() < 1e-5);
     assert_eq!(ours.len(), burns.len(), "a gradient for every parameter");
+    assert_eq!(
+        gpu.len(),
+        burns.len(),
+        "a gradient for every parameter on the GPU's path"
+    );
     let flat = |d: TensorData| d.convert::<f32>().try_to_vec::<f32>().unwrap();
     for p in [
         &model.conv1,
@@ -119,15 +127,13 @@ fn the_step_gives_the_gradients_of_burns_backward_pass() {
         &model.fc2,
     ] {
         let b = p.bias.as_ref().unwrap().id;
+        let weight = |g: &burn::optim::GradientsParams| flat(g.get::<4>(p.weight.id).unwrap().into_data());
+        let bias = |g: &burn::optim::GradientsParams| flat(g.get::<1>(b).unwrap().into_data());
         for (got, want) in [
-            (
-                flat(ours.get::<4>(p.weight.id).unwrap().into_data()),
-                flat(burns.get::<4>(p.weight.id).unwrap().into_data()),
-            ),
-            (
-                flat(ours.get::<1>(b).unwrap().into_data()),
-                flat(burns.get::<1>(b).unwrap().into_data()),
-            ),
+            (weight(&ours), weight(&burns)),
+            (bias(&ours), bias(&burns)),
+            (weight(&gpu), weight(&burns)),
+            (bias(&gpu), bias(&burns)),
         ] {
             let scale = want.iter().fold(0f32, |m, v| m.max(v.abs())).max(1e-6);
             let worst = got
