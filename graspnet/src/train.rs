@@ -133,7 +133,7 @@ pub fn accuracy(model: &GraspNet, sampler: &Sampler, stream: Stream, count: usiz
 }
 
 /// Samples drawn once and scored again and again: the validation set, 400 samples at every
-/// 16th iteration.
+/// 32nd iteration.
 pub struct Drawn {
     crops: Vec<f32>,
     labels: Vec<f32>,

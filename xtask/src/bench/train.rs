@@ -51,7 +51,7 @@ pub fn run(root: &Path) -> anyhow::Result<()> {
         field(parts, "mining_ms")?
     );
 
-    // End to end, as a user waits for it: sampling, validation every 16 iterations and export
+    // End to end, as a user waits for it: sampling, validation every 32 iterations and export
     // included on our side; PyTorch's figure is its training steps alone, on a fixed batch.
     let out = root.join("runs/bench-train");
     println!("\nsingle recipe, 512 x 64, end to end ({TARGET}):");
