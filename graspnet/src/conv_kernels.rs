@@ -164,18 +164,21 @@ fn forward<V: Lanes>(w: &[f32], starts: &[usize], x: &[f32], span: usize, out: &
 }
 
 /// `dw[t][c] = sum over q of dy[c][q] * x[start[t] + q]`: `dy` `[GROUP][span]`, `dw`
-/// `[taps][GROUP]`. Two taps at a time, so that each load of `dy` serves two products.
+/// `[taps][GROUP]`. [`TAPS`] taps at a time, so that each load of `dy` serves that many
+/// products.
 #[inline(always)]
 fn weight_gradient<V: Lanes>(dy: &[f32], starts: &[usize], x: &[f32], span: usize, dw: &mut [f32]) {
-    for (pair, out) in starts.chunks(2).zip(dw.chunks_mut(2 * GROUP)) {
-        let (s0, s1) = (pair[0], *pair.last().expect("a tap"));
-        let mut acc = [[V::zero(); GROUP]; 2];
+    for (some, out) in starts.chunks(TAPS).zip(dw.chunks_mut(TAPS * GROUP)) {
+        // A last, short pass repeats its last tap; only its own sums are kept.
+        let s: [usize; TAPS] = std::array::from_fn(|k| some[k.min(some.len() - 1)]);
+        let mut acc = [[V::zero(); GROUP]; TAPS];
         for q in (0..span).step_by(LANES) {
-            let (v0, v1) = (V::load(&x[s0 + q..]), V::load(&x[s1 + q..]));
+            let v: [V; TAPS] = std::array::from_fn(|k| V::load(&x[s[k] + q..]));
             for c in 0..GROUP {
                 let d = V::load(&dy[c * span + q..]);
-                acc[0][c] = acc[0][c].mac(d, v0);
-                acc[1][c] = acc[1][c].mac(d, v1);
+                for k in 0..TAPS {
+                    acc[k][c] = acc[k][c].mac(d, v[k]);
+                }
             }
         }
         for (d, a) in out.iter_mut().zip(acc.into_iter().flatten()) {
@@ -183,6 +186,10 @@ fn weight_gradient<V: Lanes>(dy: &[f32], starts: &[usize], x: &[f32], span: usiz
         }
     }
 }
+
+/// Taps per pass of [`weight_gradient`]: 3 x 8 sums, 3 inputs and one gradient block fill 28
+/// of AVX-512's 32 registers.
+const TAPS: usize = 3;
 
 /// A zeroed buffer whose first value sits on a 64-byte boundary, so that block loads from
 /// it at multiples of [`LANES`] do not straddle two cache lines.
