@@ -19,6 +19,7 @@ pub mod frame;
 pub mod hand_conv;
 pub mod hand_net;
 pub mod hard;
+pub mod lanes;
 pub mod likeness;
 pub mod model;
 pub mod recipe;
