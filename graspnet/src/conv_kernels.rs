@@ -15,49 +15,119 @@ use crate::lanes::{Lanes, Plain};
 /// Output channels per kernel call; a layer with fewer (or a remainder) is padded with zero
 /// weights.
 pub const GROUP: usize = 8;
+const _: () = assert!(GROUP == 8, "Lanes::sums sums eight blocks");
 
 /// `out[c][q] = sum over taps t of w[t][c] * x[start[t] + q]`, for `q` in `0..span`.
-/// `w` `[taps][GROUP]`, `out` `[GROUP][span]`; `span` a multiple of [`LANES`].
+/// `w` `[taps][GROUP]`, `out` `[GROUP][span]`; `span` a multiple of [`LANES`]. Three blocks
+/// of cells a pass (3 x 8 sums in 24 of AVX-512's 32 registers), so that each weight loaded
+/// serves three products.
 #[inline(always)]
 fn forward<V: Lanes>(w: &[f32], starts: &[usize], x: &[f32], span: usize, out: &mut [f32]) {
-    for q in (0..span).step_by(LANES) {
-        let mut acc = [V::zero(); GROUP];
-        for (t, &start) in starts.iter().enumerate() {
-            let v = V::load(&x[start + q..]);
-            let wt = &w[t * GROUP..(t + 1) * GROUP];
-            for c in 0..GROUP {
-                acc[c] = acc[c].mac(V::splat(wt[c]), v);
+    let mut q = 0;
+    while q + 3 * LANES <= span {
+        blocks::<V, 3>(w, starts, x, span, q, out);
+        q += 3 * LANES;
+    }
+    match (span - q) / LANES {
+        2 => blocks::<V, 2>(w, starts, x, span, q, out),
+        1 => blocks::<V, 1>(w, starts, x, span, q, out),
+        _ => {}
+    }
+}
+
+/// [`forward`] for the `B` blocks of cells from `q` on.
+#[inline(always)]
+fn blocks<V: Lanes, const B: usize>(
+    w: &[f32],
+    starts: &[usize],
+    x: &[f32],
+    span: usize,
+    q: usize,
+    out: &mut [f32],
+) {
+    let mut acc = [[V::zero(); GROUP]; B];
+    for (t, &start) in starts.iter().enumerate() {
+        let v: [V; B] = std::array::from_fn(|b| V::load(&x[start + q + b * LANES..]));
+        let wt = &w[t * GROUP..(t + 1) * GROUP];
+        for c in 0..GROUP {
+            let wc = V::splat(wt[c]);
+            for b in 0..B {
+                acc[b][c] = acc[b][c].mac(wc, v[b]);
             }
         }
+    }
+    for (b, acc) in acc.into_iter().enumerate() {
         for (c, a) in acc.into_iter().enumerate() {
-            a.store(&mut out[c * span + q..]);
+            a.store(&mut out[c * span + q + b * LANES..]);
         }
     }
 }
+
+type Sums<V> = [[V; GROUP]; TAPS];
 
 /// `dw[t][c] = sum over q of dy[c][q] * x[start[t] + q]`: `dy` `[GROUP][span]`, `dw`
 /// `[taps][GROUP]`. [`TAPS`] taps at a time, so that each load of `dy` serves that many
-/// products.
+/// products; and, where `dy` is larger than [`CHUNK`] cells, a chunk at a time, so that the
+/// part every tap reads again stays in the L1 cache. (No closures in here: they would not
+/// inherit the caller's instruction set, and every intrinsic would become a call.)
 #[inline(always)]
 fn weight_gradient<V: Lanes>(dy: &[f32], starts: &[usize], x: &[f32], span: usize, dw: &mut [f32]) {
-    for (some, out) in starts.chunks(TAPS).zip(dw.chunks_mut(TAPS * GROUP)) {
-        // A last, short pass repeats its last tap; only its own sums are kept.
-        let s: [usize; TAPS] = std::array::from_fn(|k| some[k.min(some.len() - 1)]);
-        let mut acc = [[V::zero(); GROUP]; TAPS];
-        for q in (0..span).step_by(LANES) {
-            let v: [V; TAPS] = std::array::from_fn(|k| V::load(&x[s[k] + q..]));
-            for c in 0..GROUP {
-                let d = V::load(&dy[c * span + q..]);
-                for k in 0..TAPS {
-                    acc[k][c] = acc[k][c].mac(d, v[k]);
-                }
-            }
+    let zero: Sums<V> = [[V::zero(); GROUP]; TAPS];
+    let passes = starts.chunks(TAPS).zip(dw.chunks_mut(TAPS * GROUP));
+    if span <= CHUNK {
+        for (some, out) in passes {
+            write_sums(pass(dy, some, x, span, 0..span, zero), out);
         }
-        for (d, a) in out.iter_mut().zip(acc.into_iter().flatten()) {
-            *d = a.sum();
+        return;
+    }
+    let mut sums = vec![zero; starts.len().div_ceil(TAPS)];
+    for first in (0..span).step_by(CHUNK) {
+        for (some, acc) in starts.chunks(TAPS).zip(sums.iter_mut()) {
+            *acc = pass(dy, some, x, span, first..(first + CHUNK).min(span), *acc);
         }
     }
+    for ((_, out), a) in passes.zip(sums) {
+        write_sums(a, out);
+    }
 }
+
+/// The products of one pass's taps over the cells `cells`, added to `a`. A last, short pass
+/// repeats its last tap; only its own sums are kept.
+#[inline(always)]
+fn pass<V: Lanes>(
+    dy: &[f32],
+    some: &[usize],
+    x: &[f32],
+    span: usize,
+    cells: std::ops::Range<usize>,
+    mut a: Sums<V>,
+) -> Sums<V> {
+    let s: [usize; TAPS] = std::array::from_fn(|k| some[k.min(some.len() - 1)]);
+    for q in cells.step_by(LANES) {
+        let v: [V; TAPS] = [
+            V::load(&x[s[0] + q..]),
+            V::load(&x[s[1] + q..]),
+            V::load(&x[s[2] + q..]),
+        ];
+        for c in 0..GROUP {
+            let d = V::load(&dy[c * span + q..]);
+            for k in 0..TAPS {
+                a[k][c] = a[k][c].mac(d, v[k]);
+            }
+        }
+    }
+    a
+}
+
+#[inline(always)]
+fn write_sums<V: Lanes>(a: Sums<V>, out: &mut [f32]) {
+    for (d, a) in out.chunks_mut(GROUP).zip(a) {
+        d.copy_from_slice(&V::sums(a)[..d.len()]);
+    }
+}
+
+/// Cells per chunk of [`weight_gradient`]: a group's output gradient for them is 32 KB.
+const CHUNK: usize = 1024;
 
 /// Taps per pass of [`weight_gradient`]: 3 x 8 sums, 3 inputs and one gradient block fill 28
 /// of AVX-512's 32 registers.

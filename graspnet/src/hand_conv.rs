@@ -265,6 +265,18 @@ impl Conv {
                 let channel = ((y % st * st + px) * groups + ci / GROUP) * GROUP + ci % GROUP;
                 channel * span + (y / st) * pw
             };
+            if st == 2 {
+                // Whole pairs, so that the compiler can vectorise the interleave.
+                let (even, odd) = (&s.gathered[at(0)..], &s.gathered[at(1)..]);
+                let pairs = row.chunks_exact_mut(2);
+                for ((pair, e), o) in pairs.zip(even).zip(odd) {
+                    (pair[0], pair[1]) = (*e, *o);
+                }
+                if row.len() % 2 == 1 {
+                    row[row.len() - 1] = even[row.len() / 2];
+                }
+                continue;
+            }
             for px in 0..st {
                 let from = &s.gathered[at(px)..];
                 for (v, g) in row.iter_mut().skip(px).step_by(st).zip(from) {

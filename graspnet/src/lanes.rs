@@ -15,6 +15,11 @@ pub trait Lanes: Copy {
     /// `self + a * b`.
     fn mac(self, a: Self, b: Self) -> Self;
     fn sum(self) -> f32;
+    /// The sums of eight blocks at once.
+    #[inline(always)]
+    fn sums(blocks: [Self; 8]) -> [f32; 8] {
+        blocks.map(Self::sum)
+    }
 }
 
 #[derive(Clone, Copy)]
@@ -87,6 +92,29 @@ pub mod x86 {
         #[inline(always)]
         fn sum(self) -> f32 {
             unsafe { _mm512_reduce_add_ps(self.0) }
+        }
+        /// A transposing tree of adds: a horizontal sum per block costs about as much as
+        /// the eight together (it was most of conv4's weight gradient).
+        #[inline(always)]
+        fn sums(blocks: [Self; 8]) -> [f32; 8] {
+            unsafe {
+                // No closures here: they would not inherit the caller's AVX-512 and the
+                // intrinsics would become calls.
+                let mut h = [_mm256_setzero_ps(); 8];
+                for (h, b) in h.iter_mut().zip(blocks) {
+                    let high = _mm512_extractf64x4_pd::<1>(_mm512_castps_pd(b.0));
+                    *h = _mm256_add_ps(_mm512_castps512_ps256(b.0), _mm256_castpd_ps(high));
+                }
+                let (t0, t1) = (_mm256_hadd_ps(h[0], h[1]), _mm256_hadd_ps(h[2], h[3]));
+                let (t2, t3) = (_mm256_hadd_ps(h[4], h[5]), _mm256_hadd_ps(h[6], h[7]));
+                let (u0, u1) = (_mm256_hadd_ps(t0, t1), _mm256_hadd_ps(t2, t3));
+                let low = _mm_add_ps(_mm256_castps256_ps128(u0), _mm256_extractf128_ps::<1>(u0));
+                let high = _mm_add_ps(_mm256_castps256_ps128(u1), _mm256_extractf128_ps::<1>(u1));
+                let mut out = [0f32; 8];
+                _mm_storeu_ps(out.as_mut_ptr(), low);
+                _mm_storeu_ps(out.as_mut_ptr().add(4), high);
+                out
+            }
         }
     }
 
