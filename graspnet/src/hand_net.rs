@@ -205,6 +205,9 @@ pub fn logits(flat: &[f32], crops: &[f32]) -> Vec<f32> {
 /// For mining hard negatives, 36 frames at a time (crate::hard).
 pub fn map(flat: &[f32], frame: &[f32], height: usize, width: usize) -> (usize, usize, Vec<f32>) {
     let p = pieces(flat);
+    if crate::model::map_size(height) == 0 || crate::model::map_size(width) == 0 {
+        return (0, 0, Vec::new()); // smaller than one receptive field
+    }
     let (mut x, mut h, mut w) = (frame.to_vec(), height, width);
     for (l, layer) in CONVS.iter().enumerate() {
         let conv = Conv {

@@ -251,6 +251,12 @@ mod tests {
         let by_burn = to_vec(net.forward(x));
         let (mh, mw, by_hand) = crate::hand_net::map(&net.flat(), &frame, h, w);
         assert_eq!((mh, mw), (map_size(h), map_size(w)));
+        let tiny = crate::hand_net::map(&net.flat(), &frame[..3 * 100 * 203], 100, 203);
+        assert_eq!(
+            tiny,
+            (0, 0, vec![]),
+            "a frame lower than a receptive field has no map"
+        );
         assert_eq!(by_hand.len(), by_burn.len());
         for (a, b) in by_burn.iter().zip(&by_hand) {
             assert!((a - b).abs() < 1e-4, "burn {a}, by hand {b}");
