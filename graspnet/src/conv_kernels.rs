@@ -65,30 +65,51 @@ fn blocks<V: Lanes, const B: usize>(
 
 type Sums<V> = [[V; GROUP]; TAPS];
 
+thread_local! {
+    /// [`weight_gradient`]'s running sums, kept between calls: allocating them per call
+    /// (206 KB for conv4) cost more than conv4's arithmetic.
+    static SUMS: std::cell::Cell<Vec<f32>> = const { std::cell::Cell::new(Vec::new()) };
+}
+
 /// `dw[t][c] = sum over q of dy[c][q] * x[start[t] + q]`: `dy` `[GROUP][span]`, `dw`
 /// `[taps][GROUP]`. [`TAPS`] taps at a time, so that each load of `dy` serves that many
-/// products; and, where `dy` is larger than [`CHUNK`] cells, a chunk at a time, so that the
-/// part every tap reads again stays in the L1 cache. (No closures in here: they would not
-/// inherit the caller's instruction set, and every intrinsic would become a call.)
+/// products; and [`CHUNK`] cells at a time, so that the part of `dy` every tap reads again
+/// stays in the L1 cache; the running sums wait in memory between chunks. (No closures in
+/// here: they would not inherit the caller's instruction set, and every intrinsic would
+/// become a call.)
 #[inline(always)]
 fn weight_gradient<V: Lanes>(dy: &[f32], starts: &[usize], x: &[f32], span: usize, dw: &mut [f32]) {
-    let zero: Sums<V> = [[V::zero(); GROUP]; TAPS];
-    let passes = starts.chunks(TAPS).zip(dw.chunks_mut(TAPS * GROUP));
-    if span <= CHUNK {
-        for (some, out) in passes {
-            write_sums(pass(dy, some, x, span, 0..span, zero), out);
-        }
-        return;
-    }
-    let mut sums = vec![zero; starts.len().div_ceil(TAPS)];
+    let per_pass = TAPS * GROUP * LANES;
+    let mut sums = SUMS.take();
+    sums.clear();
+    sums.resize(starts.len().div_ceil(TAPS) * per_pass, 0.0);
     for first in (0..span).step_by(CHUNK) {
-        for (some, acc) in starts.chunks(TAPS).zip(sums.iter_mut()) {
-            *acc = pass(dy, some, x, span, first..(first + CHUNK).min(span), *acc);
+        let cells = first..(first + CHUNK).min(span);
+        for (some, acc) in starts.chunks(TAPS).zip(sums.chunks_exact_mut(per_pass)) {
+            let mut a: Sums<V> = [[V::zero(); GROUP]; TAPS];
+            for (k, row) in a.iter_mut().enumerate() {
+                for (c, v) in row.iter_mut().enumerate() {
+                    *v = V::load(&acc[(k * GROUP + c) * LANES..]);
+                }
+            }
+            a = pass(dy, some, x, span, cells.clone(), a);
+            for (k, row) in a.iter().enumerate() {
+                for (c, v) in row.iter().enumerate() {
+                    v.store(&mut acc[(k * GROUP + c) * LANES..]);
+                }
+            }
         }
     }
-    for ((_, out), a) in passes.zip(sums) {
-        write_sums(a, out);
+    for (acc, out) in sums.chunks_exact(per_pass).zip(dw.chunks_mut(TAPS * GROUP)) {
+        for (k, d) in out.chunks_mut(GROUP).enumerate() {
+            let mut a = [V::zero(); GROUP];
+            for (c, v) in a.iter_mut().enumerate() {
+                *v = V::load(&acc[(k * GROUP + c) * LANES..]);
+            }
+            d.copy_from_slice(&V::sums(a)[..d.len()]);
+        }
     }
+    SUMS.set(sums);
 }
 
 /// The products of one pass's taps over the cells `cells`, added to `a`. A last, short pass
@@ -117,13 +138,6 @@ fn pass<V: Lanes>(
         }
     }
     a
-}
-
-#[inline(always)]
-fn write_sums<V: Lanes>(a: Sums<V>, out: &mut [f32]) {
-    for (d, a) in out.chunks_mut(GROUP).zip(a) {
-        d.copy_from_slice(&V::sums(a)[..d.len()]);
-    }
 }
 
 /// Cells per chunk of [`weight_gradient`]: a group's output gradient for them is 32 KB.

@@ -311,7 +311,7 @@ impl Conv {
         let gathered = self.stride * self.stride * self.c_in.div_ceil(GROUP) * GROUP * self.phase_span();
         Scratch {
             kernels,
-            phased: vec![0f32; phases.max(reach)],
+            phased: Aligned::zeros(phases.max(reach)),
             starts,
             w: vec![0f32; self.groups() * self.taps() * GROUP],
             wide: Aligned::zeros(self.groups() * GROUP * span),
@@ -334,7 +334,7 @@ pub struct Weights {
 /// per sample cost more in page faults than the arithmetic.
 pub struct Scratch {
     kernels: &'static Kernels,
-    phased: Vec<f32>,
+    phased: Aligned,
     /// Where each tap's row starts in `phased`.
     starts: Vec<usize>,
     /// The weight gradient by group, as the kernel gives it.
