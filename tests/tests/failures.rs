@@ -72,10 +72,22 @@ fn a_camera_that_stops_mid_servo_stops_the_arm_with_a_stale_error() {
         done.log
     );
     assert!(gone < Duration::from_secs(2), "the host took {gone:?} to stop");
-    std::thread::sleep(Duration::from_millis(300));
+    // Stopped from servo speed, the arm comes to rest within a second (it was still turning
+    // at 0.013 rad/s 300 ms after the stop once, on a loaded machine).
     let s = c.state(e2e::T).unwrap();
     assert_eq!(s.mode, ArmMode::Idle, "the arm is not stopped: {s:?}");
-    assert!(s.dq.iter().all(|v| v.abs() < 0.01), "the arm still moves: {s:?}");
+    let deadline = Instant::now() + Duration::from_secs(1);
+    loop {
+        let s = c.fresh_state(e2e::T).unwrap();
+        if s.dq.iter().all(|v| v.abs() < 0.01) {
+            break;
+        }
+        assert!(
+            Instant::now() < deadline,
+            "the arm still moves a second after the stop: {s:?}"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
 }
 
 /// A workspace where every block but the pink star is taught and trained (empty files: an

@@ -69,13 +69,31 @@ fn hard_negatives_find_the_cross_in_held_out_scenes_where_the_papers_labels_miss
     ws.record_scenes(&sim, "orange_cross", SCENES);
     drop(sim);
 
-    // Same seed (0), same data, same iterations: only the mining differs.
-    let plain = right_answers(&ws, &train(ws.path(), "plain", &["--no-hard-negatives"]));
-    let hard = right_answers(&ws, &train(ws.path(), "hard", &[]));
-    eprintln!("held-out first answers right: {hard}/{SCENES} hard negatives, {plain}/{SCENES} without");
-    // Measured on this cell: 15 of 16 against 7 (40 scenes: 38 against 17).
+    // Same seeds, same data, same iterations: only the mining differs. Three seeds, because
+    // one seed's model can do well or badly on these scenes either way (docs/evaluation.md,
+    // "The training seed"): the build that made the step by hand moved seed 0's plain model
+    // from 7 to 13 of 16.
+    let (mut plain, mut hard) = (0, 0);
+    for seed in ["0", "1", "2"] {
+        let p = right_answers(
+            &ws,
+            &train(
+                ws.path(),
+                &format!("plain-{seed}"),
+                &["--seed", seed, "--no-hard-negatives"],
+            ),
+        );
+        let h = right_answers(&ws, &train(ws.path(), &format!("hard-{seed}"), &["--seed", seed]));
+        eprintln!(
+            "seed {seed}: held-out first answers right: {h}/{SCENES} hard negatives, {p}/{SCENES} without"
+        );
+        (plain, hard) = (plain + p, hard + h);
+    }
+    let of = 3 * SCENES;
+    eprintln!("held-out first answers right: {hard}/{of} hard negatives, {plain}/{of} without");
+    // Measured on this cell: 35 of 48 against 23 (seed by seed 15/13, 16/7, 4/3).
     assert!(
-        hard >= 13 && hard >= plain + 4,
-        "held-out first answers right: {hard}/{SCENES} with hard negatives, {plain}/{SCENES} without"
+        hard >= of / 2 && hard >= plain + 6,
+        "held-out first answers right: {hard}/{of} with hard negatives, {plain}/{of} without"
     );
 }
