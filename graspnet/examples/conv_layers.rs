@@ -4,7 +4,6 @@
 //!
 //!     cargo run --release -p graspnet --example conv_layers
 
-use graspnet::hand_conv::Conv;
 use std::time::Instant;
 fn best(reps: usize, mut f: impl FnMut()) -> f64 {
     let mut best = f64::MAX;
@@ -18,16 +17,8 @@ fn best(reps: usize, mut f: impl FnMut()) -> f64 {
     best
 }
 fn main() {
-    let convs = [(3, 8, 128), (8, 8, 62), (8, 16, 29), (16, 16, 13)].map(|(c_in, c_out, side)| Conv {
-        c_in,
-        c_out,
-        height: side,
-        width: side,
-        kernel: 5,
-        stride: 2,
-    });
     let (mut tf, mut tw, mut ti) = (0.0, 0.0, 0.0);
-    for c in convs {
+    for c in graspnet::hand_net::CONVS {
         let x: Vec<f32> = (0..c.input_len()).map(|i| (i % 13) as f32 * 0.1).collect();
         let w: Vec<f32> = (0..c.weight_len()).map(|i| (i % 7) as f32 * 0.1).collect();
         let wt = c.weights(&w);

@@ -15,7 +15,7 @@ use crate::model::CROP;
 use rayon::prelude::*;
 
 /// The four 5x5 stride-2 convolutions on a crop: 128 -> 62 -> 29 -> 13 -> 5.
-const CONVS: [Conv; 4] = [
+pub const CONVS: [Conv; 4] = [
     conv(3, 8, CROP),
     conv(8, 8, 62),
     conv(8, 16, 29),
