@@ -45,7 +45,8 @@ pub fn training_steps(device: &Device, steps: usize, batch: usize, warmup: usize
 }
 
 /// What a training iteration costs besides its step, on a real demonstration: drawing a batch
-/// of crops (the multi scheme, on the sample thread) and one mining of hard negatives (three per 512 iterations). Median milliseconds.
+/// of crops (the multi scheme, on the sample thread) and one mining of hard negatives (three
+/// per 512 iterations). Median milliseconds.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct IterationParts {
     pub sample_ms: f64,

@@ -14,7 +14,7 @@ use crate::hand_net::bce;
 use crate::model::GraspNet;
 use crate::recipe::Job;
 use crate::sampler::{Sampler, Scheme, Stream};
-use crate::train::{TrainError, samples};
+use crate::train::TrainError;
 use burn::optim::AdamConfig;
 use burn::prelude::*;
 use rand::SeedableRng;
@@ -100,7 +100,7 @@ pub fn meta_train(
             for _ in 0..opts.inner_iterations {
                 let first = draws[task] * opts.inner_batch as u64;
                 draws[task] += 1;
-                let (inputs, labels) = samples(&samplers[task], Stream::Train, first, opts.inner_batch);
+                let (inputs, labels) = samplers[task].batch(Stream::Train, first, opts.inner_batch);
                 let (value, grads) = crate::step::gradients(&model, &inputs, bce(&labels));
                 if !value.is_finite() {
                     return Err(TrainError::Diverged {

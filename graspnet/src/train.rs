@@ -81,11 +81,6 @@ pub struct Trained {
     pub final_loss: f32,
 }
 
-/// `n` samples of a stream from sample `first` on: crops `[n, 3, CROP, CROP]` and labels.
-pub fn samples(sampler: &Sampler, stream: Stream, first: u64, n: usize) -> (Vec<f32>, Vec<f32>) {
-    sampler.batch(stream, first, n)
-}
-
 /// Crops evaluated at a time on a device other than the CPU.
 const CHUNK: usize = 64;
 
@@ -204,7 +199,7 @@ pub fn train(
             let (tx, rx) = std::sync::mpsc::sync_channel(2);
             scope.spawn(move || {
                 for it in first..last {
-                    let batch = samples(sampler, Stream::Train, (it * opts.batch) as u64, opts.batch);
+                    let batch = sampler.batch(Stream::Train, (it * opts.batch) as u64, opts.batch);
                     if tx.send(batch).is_err() {
                         return;
                     }
