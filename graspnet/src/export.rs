@@ -7,11 +7,12 @@
 //! the ONNX protobuf types tract-onnx exposes (prost), never hand-made bytes.
 
 use crate::model::{
-    CROP, GraspNet, NamedParam, OFFSET, PIXEL_MEAN, PIXEL_STD, RECEPTIVE_FIELD, STRIDE, map_size,
+    CROP, GraspNet, NamedParam, OFFSET, PARAM_NAMES, PIXEL_MEAN, PIXEL_STD, RECEPTIVE_FIELD, STRIDE, map_size,
 };
 use anyhow::{Context, bail, ensure};
 use burn::prelude::{Device, Module, TensorData};
 use prost::Message;
+use std::collections::HashMap;
 use tract_onnx::pb::{self, tensor_proto::DataType, tensor_shape_proto::dimension::Value as DimValue};
 use tract_onnx::prelude::{DatumExt, Framework, InferenceModelExt, IntoRunnable, tract_ndarray, tvec};
 
@@ -87,20 +88,13 @@ pub fn geometry_metadata() -> Vec<(String, String)> {
     .collect()
 }
 
-/// The ONNX bytes of a model, with metadata `metadata` (key, value).
-pub fn to_onnx(model: &GraspNet, metadata: &[(String, String)]) -> Vec<u8> {
-    let params = model.params();
-    let p = |name: &str| {
-        params
-            .iter()
-            .find(|p| p.name == name)
-            .expect("named parameter")
-            .name
-    };
-    let conv = |i: &str, w: &str, b: &str, out: &str, k: i64, s: i64| {
+/// GraspNet's graph: the nodes [`to_onnx`] writes, reading the initializers named in
+/// [`PARAM_NAMES`].
+fn nodes() -> Vec<pb::NodeProto> {
+    let conv = |i: &str, (w, b): (&str, &str), out: &str, k: i64, s: i64| {
         node(
             "Conv",
-            &[i, p(w), p(b)],
+            &[i, w, b],
             out,
             vec![
                 ints("kernel_shape", &[k, k]),
@@ -109,14 +103,15 @@ pub fn to_onnx(model: &GraspNet, metadata: &[(String, String)]) -> Vec<u8> {
             ],
         )
     };
-    let nodes = vec![
-        conv("image", "conv1.weight", "conv1.bias", "c1", 5, 2),
+    let [c1, c2, c3, c4, fc1, fc2] = PARAM_NAMES;
+    vec![
+        conv("image", c1, "c1", 5, 2),
         node("Relu", &["c1"], "r1", vec![]),
-        conv("r1", "conv2.weight", "conv2.bias", "c2", 5, 2),
+        conv("r1", c2, "c2", 5, 2),
         node("Relu", &["c2"], "r2", vec![]),
-        conv("r2", "conv3.weight", "conv3.bias", "c3", 5, 2),
+        conv("r2", c3, "c3", 5, 2),
         node("Relu", &["c3"], "r3", vec![]),
-        conv("r3", "conv4.weight", "conv4.bias", "c4", 5, 2),
+        conv("r3", c4, "c4", 5, 2),
         node("Relu", &["c4"], "r4", vec![]),
         node(
             "AveragePool",
@@ -124,11 +119,17 @@ pub fn to_onnx(model: &GraspNet, metadata: &[(String, String)]) -> Vec<u8> {
             "pool",
             vec![ints("kernel_shape", &[5, 5]), ints("strides", &[1, 1])],
         ),
-        conv("pool", "fc1.weight", "fc1.bias", "h1", 1, 1),
+        conv("pool", fc1, "h1", 1, 1),
         node("Relu", &["h1"], "hidden", vec![]),
-        conv("hidden", "fc2.weight", "fc2.bias", "logit", 1, 1),
+        conv("hidden", fc2, "logit", 1, 1),
         node("Sigmoid", &["logit"], "activation", vec![]),
-    ];
+    ]
+}
+
+/// The ONNX bytes of a model, with metadata `metadata` (key, value).
+pub fn to_onnx(model: &GraspNet, metadata: &[(String, String)]) -> Vec<u8> {
+    let params = model.params();
+    let nodes = nodes();
     let sym = |s: &str| DimValue::DimParam(s.into());
     let graph = pb::GraphProto {
         name: "graspnet".into(),
@@ -163,6 +164,76 @@ pub fn to_onnx(model: &GraspNet, metadata: &[(String, String)]) -> Vec<u8> {
         ..Default::default()
     };
     model.encode_to_vec()
+}
+
+/// What a graspnet export holds, read back: its parameters in [`GraspNet::flat`]'s order and
+/// its metadata.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Export {
+    pub flat: Vec<f32>,
+    pub metadata: HashMap<String, String>,
+}
+
+/// Reads an ONNX file that [`to_onnx`] wrote. Its graph must be exactly GraspNet's, node for
+/// node, and its pixels normalised as graspnet normalises them: then [`crate::hand_net`] can
+/// run it in place of an ONNX runtime. Anything else is refused, with what differs.
+pub fn read_onnx(bytes: &[u8]) -> anyhow::Result<Export> {
+    let model = pb::ModelProto::decode(bytes).context("not an ONNX file")?;
+    let graph = model.graph.context("the ONNX file has no graph")?;
+    ensure!(
+        graph.node == nodes(),
+        "its graph is not GraspNet's as graspnet exports it ({} nodes: {})",
+        graph.node.len(),
+        graph
+            .node
+            .iter()
+            .map(|n| n.op_type.as_str())
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    let metadata: HashMap<String, String> = model
+        .metadata_props
+        .into_iter()
+        .map(|p| (p.key, p.value))
+        .collect();
+    // Every geometry key but the version: a model from an older graspnet is the same network.
+    for (key, want) in geometry_metadata()
+        .into_iter()
+        .filter(|(k, _)| k != "graspnet_version")
+    {
+        let got = metadata.get(&key).map(String::as_str);
+        ensure!(
+            got == Some(want.as_str()),
+            "metadata {key:?} is {got:?}, graspnet's is {want:?}"
+        );
+    }
+    let mut flat = Vec::with_capacity(crate::hand_net::PARAMS);
+    let names = PARAM_NAMES.iter().flat_map(|&(w, b)| [w, b]);
+    for (name, len) in names.zip(crate::hand_net::SIZES) {
+        let t = graph
+            .initializer
+            .iter()
+            .find(|t| t.name == name)
+            .with_context(|| format!("no initializer {name:?}"))?;
+        ensure!(t.data_type == DataType::Float as i32, "{name:?} is not float32");
+        let values: Vec<f32> = match t.float_data.is_empty() {
+            true => t
+                .raw_data
+                .chunks_exact(4)
+                .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+                .collect(),
+            false => t.float_data.clone(),
+        };
+        let shape = t.dims.iter().product::<i64>();
+        ensure!(
+            values.len() == len && shape == len as i64,
+            "{name:?} has {} values in shape {:?}, GraspNet's has {len}",
+            values.len(),
+            t.dims
+        );
+        flat.extend(values);
+    }
+    Ok(Export { flat, metadata })
 }
 
 /// Runs an ONNX GraspNet with tract on a `[1, 3, h, w]` input; returns the activation map.

@@ -53,14 +53,16 @@ impl Conv {
 
     /// Height and width of one stride phase of an input channel: the pixels
     /// `(i*s + py, j*s + px)`.
-    fn phase(&self) -> (usize, usize) {
+    pub fn phase(&self) -> (usize, usize) {
         (
             self.height.div_ceil(self.stride),
             self.width.div_ceil(self.stride),
         )
     }
 
-    fn phase_of(&self, ci: usize, py: usize, px: usize) -> usize {
+    /// Where phase `(py, px)` of channel `ci` starts in the phased input: [`Self::phase`]`.0`
+    /// rows of `.1` cells.
+    pub fn phase_of(&self, ci: usize, py: usize, px: usize) -> usize {
         let (s, (ph, pw)) = (self.stride, self.phase());
         ((ci * s * s) + py * s + px) * ph * pw
     }
@@ -85,7 +87,7 @@ impl Conv {
 
     /// The input `[c_in, height, width]` split into its stride phases: the phase `(py, px)` of
     /// channel `ci` holds pixels `(i*s + py, j*s + px)` at `(i, j)`.
-    fn split(&self, x: &[f32], phased: &mut [f32]) {
+    pub(crate) fn split(&self, x: &[f32], phased: &mut [f32]) {
         let (h, s, pw) = (self.height, self.stride, self.phase().1);
         for (r, row) in x.chunks_exact(self.width).enumerate() {
             let (ci, y) = (r / h, r % h);
@@ -102,6 +104,8 @@ impl Conv {
                 if row.len() % 2 == 1 {
                     even[pairs] = row[row.len() - 1];
                 }
+            } else if s == 1 {
+                phased[at(0)..at(0) + row.len()].copy_from_slice(row);
             } else {
                 for (x, v) in row.iter().enumerate() {
                     phased[at(x % s) + x / s] = *v;
@@ -198,8 +202,52 @@ impl Conv {
     /// `x` `[c_in, height, width]`, weights `w` ([`Self::weights`]) and bias `[c_out]`, all
     /// row-major. Leaves the phased input in `s`, for the gradients.
     pub fn forward(&self, x: &[f32], w: &Weights, bias: &[f32], s: &mut Scratch, y: &mut [f32]) {
-        let ((_, ow), pw, span, taps) = (self.out(), self.phase().1, self.span(), self.taps());
+        self.forward_then(x, w, bias, s, y, |v| v)
+    }
+
+    /// [`Self::forward`] and a ReLU, in the same pass over the output.
+    pub fn forward_relu(&self, x: &[f32], w: &Weights, bias: &[f32], s: &mut Scratch, y: &mut [f32]) {
+        self.forward_then(x, w, bias, s, y, |v| v.max(0.0))
+    }
+
+    /// [`Self::forward_relu`] of the input a caller wrote into [`Self::phased_mut`] itself,
+    /// split into its stride phases: for an input made pixel by pixel anyway (the host's turned
+    /// views), one pass over it fewer.
+    pub fn forward_relu_phased(&self, w: &Weights, bias: &[f32], s: &mut Scratch, y: &mut [f32]) {
+        self.forward_phased_then(w, bias, s, y, |v| v.max(0.0))
+    }
+
+    /// The phased input `s` holds for [`Self::forward_relu_phased`]; phase `(py, px)` of
+    /// channel `ci` starts at [`Self::phase_of`], its cell `(i, j)` is input pixel
+    /// `(i * stride + py, j * stride + px)`. Cells past a phase's pixels are read by no output
+    /// that is kept.
+    pub fn phased_mut<'s>(&self, s: &'s mut Scratch) -> &'s mut [f32] {
+        let (ph, pw) = self.phase();
+        &mut s.phased[..self.c_in * self.stride * self.stride * ph * pw]
+    }
+
+    fn forward_then(
+        &self,
+        x: &[f32],
+        w: &Weights,
+        bias: &[f32],
+        s: &mut Scratch,
+        y: &mut [f32],
+        then: impl Fn(f32) -> f32,
+    ) {
         self.split(x, &mut s.phased);
+        self.forward_phased_then(w, bias, s, y, then)
+    }
+
+    fn forward_phased_then(
+        &self,
+        w: &Weights,
+        bias: &[f32],
+        s: &mut Scratch,
+        y: &mut [f32],
+        then: impl Fn(f32) -> f32,
+    ) {
+        let ((_, ow), pw, span, taps) = (self.out(), self.phase().1, self.span(), self.taps());
         for g in 0..self.groups() {
             let w = &w.grouped[g * taps * GROUP..(g + 1) * taps * GROUP];
             let out = &mut s.wide[g * GROUP * span..(g + 1) * GROUP * span];
@@ -209,7 +257,7 @@ impl Conv {
             let rows = s.wide[c * span..].chunks_exact(pw);
             for (to, from) in plane.chunks_exact_mut(ow).zip(rows) {
                 for (t, v) in to.iter_mut().zip(from) {
-                    *t = v + bias[c];
+                    *t = then(v + bias[c]);
                 }
             }
         }

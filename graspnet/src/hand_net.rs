@@ -97,8 +97,7 @@ impl Worker {
         for (l, conv) in CONVS.iter().enumerate() {
             let (before, from) = self.h.split_at_mut(l);
             let x = before.last().map_or(crop, |h| h.as_slice());
-            conv.forward(x, &net.convs[l], p[2 * l + 1], &mut self.convs[l], &mut from[0]);
-            from[0].iter_mut().for_each(|v| *v = v.max(0.0));
+            conv.forward_relu(x, &net.convs[l], p[2 * l + 1], &mut self.convs[l], &mut from[0]);
         }
         for (m, cells) in self.pooled.iter_mut().zip(self.h[3].chunks_exact(CELLS)) {
             *m = cells.iter().sum::<f32>() / CELLS as f32;
@@ -201,42 +200,148 @@ pub fn logits(flat: &[f32], crops: &[f32]) -> Vec<f32> {
 }
 
 /// The logits map `[map_h, map_w]` of a whole frame `[3, height, width]` (normalised), as
-/// burn's [`crate::model::GraspNet::forward`] gives it: the pool slides over conv4's output.
-/// For mining hard negatives, 36 frames at a time (crate::hard).
-pub fn map(flat: &[f32], frame: &[f32], height: usize, width: usize) -> (usize, usize, Vec<f32>) {
+/// burn's [`crate::model::GraspNet::forward`] gives it (`denser` 1): the pool slides over
+/// conv4's output. `denser` 2 is the map twice as dense, at half the stride: conv4 at stride 1
+/// and the pool's window dilated by 2, so that its even cells are the map at `denser` 1 and
+/// its odd cells the network half a cell further on (the vision plugin's rewrite of the ONNX
+/// graph, run natively for it by the host). For mining hard negatives too (crate::hard).
+pub fn map(
+    flat: &[f32],
+    frame: &[f32],
+    height: usize,
+    width: usize,
+    denser: usize,
+) -> (usize, usize, Vec<f32>) {
+    map_of(flat, height, width, denser, |conv, phased| {
+        conv.split(frame, phased)
+    })
+}
+
+/// [`map`] of an input that `fill` writes itself into conv1's phased input
+/// ([`Conv::phased_mut`]'s layout), pixel by pixel: the host's turned views of a frame, which
+/// would otherwise be written whole and then split.
+pub fn map_of(
+    flat: &[f32],
+    height: usize,
+    width: usize,
+    denser: usize,
+    fill: impl FnOnce(&Conv, &mut [f32]),
+) -> (usize, usize, Vec<f32>) {
+    assert!(
+        denser == 1 || denser == 2,
+        "a map 1 or 2 times as dense, not {denser}"
+    );
     let p = pieces(flat);
     if crate::model::map_size(height) == 0 || crate::model::map_size(width) == 0 {
         return (0, 0, Vec::new()); // smaller than one receptive field
     }
-    let (mut x, mut h, mut w) = (frame.to_vec(), height, width);
-    for (l, layer) in CONVS.iter().enumerate() {
-        let conv = Conv {
-            height: h,
-            width: w,
-            ..*layer
+    let key = (height, width, denser);
+    FRAMES.with_borrow_mut(|cached| {
+        let worker = match cached {
+            Some(w) if w.key == key => w,
+            _ => cached.insert(FrameWorker::new(key)),
         };
-        let mut y = vec![0f32; conv.output_len()];
-        let weights = conv.weights(p[2 * l]);
-        conv.forward(&x, &weights, p[2 * l + 1], &mut conv.scratch(), &mut y);
-        y.iter_mut().for_each(|v| *v = v.max(0.0));
-        (x, (h, w)) = (y, conv.out());
-    }
-    let side = CELLS.isqrt();
-    let (mh, mw) = ((h + 1).saturating_sub(side), (w + 1).saturating_sub(side));
-    let mut out = Vec::with_capacity(mh * mw);
-    for i in 0..mh {
-        for j in 0..mw {
-            let mut pooled = [0f32; FEATURES];
-            for (m, plane) in pooled.iter_mut().zip(x.chunks_exact(h * w)) {
-                let rows = plane[i * w..].chunks(w).take(side);
-                *m = rows.map(|r| r[j..j + side].iter().sum::<f32>()).sum::<f32>() / CELLS as f32;
-            }
-            let mut hidden = [0f32; HIDDEN];
-            for ((z, wr), b) in hidden.iter_mut().zip(p[8].chunks_exact(FEATURES)).zip(p[9]) {
-                *z = (dot(wr, &pooled) + b).max(0.0);
-            }
-            out.push(dot(p[10], &hidden) + p[11][0]);
+        worker.map(&p, fill)
+    })
+}
+
+/// One thread's layers and buffers for frames of one size and density: a 640x480 frame's
+/// scratch is tens of MB, which a fresh allocation faults in again on every call.
+struct FrameWorker {
+    key: (usize, usize, usize),
+    convs: [Conv; 4],
+    scratch: [Scratch; 4],
+    /// Each convolution's output after its ReLU.
+    h: [Vec<f32>; 4],
+}
+
+thread_local! {
+    static FRAMES: std::cell::RefCell<Option<FrameWorker>> = const { std::cell::RefCell::new(None) };
+}
+
+impl FrameWorker {
+    fn new(key: (usize, usize, usize)) -> Self {
+        let (height, width, denser) = key;
+        let (mut h, mut w) = (height, width);
+        let convs = std::array::from_fn(|l| {
+            let layer = CONVS[l];
+            let stride = if l + 1 == CONVS.len() {
+                layer.stride / denser
+            } else {
+                layer.stride
+            };
+            let conv = Conv {
+                height: h,
+                width: w,
+                stride,
+                ..layer
+            };
+            (h, w) = conv.out();
+            conv
+        });
+        Self {
+            key,
+            convs,
+            scratch: convs.map(|c| c.scratch()),
+            h: convs.map(|c| vec![0f32; c.output_len()]),
         }
+    }
+
+    fn map(&mut self, p: &[&[f32]; 12], fill: impl FnOnce(&Conv, &mut [f32])) -> (usize, usize, Vec<f32>) {
+        let first = &self.convs[0];
+        fill(first, first.phased_mut(&mut self.scratch[0]));
+        first.forward_relu_phased(&first.weights(p[0]), p[1], &mut self.scratch[0], &mut self.h[0]);
+        for (l, conv) in self.convs.iter().enumerate().skip(1) {
+            let (before, from) = self.h.split_at_mut(l);
+            let weights = conv.weights(p[2 * l]);
+            conv.forward_relu(
+                &before[l - 1],
+                &weights,
+                p[2 * l + 1],
+                &mut self.scratch[l],
+                &mut from[0],
+            );
+        }
+        let (h, w) = self.convs[3].out();
+        pool_and_score(p, &self.h[3], h, w, self.key.2)
+    }
+}
+
+/// The pool over conv4's output `x` (`[FEATURES, h, w]`), its window's cells `denser` apart,
+/// then the two 1x1 layers: the logits map.
+fn pool_and_score(
+    p: &[&[f32]; 12],
+    x: &[f32],
+    h: usize,
+    w: usize,
+    denser: usize,
+) -> (usize, usize, Vec<f32>) {
+    let side = CELLS.isqrt();
+    let reach = (side - 1) * denser;
+    let (mh, mw) = (h.saturating_sub(reach), w.saturating_sub(reach));
+    // The pool as a sum along rows, then along columns, each over `side` cells `denser` apart.
+    let mut pooled = vec![0f32; FEATURES * mh * mw];
+    let mut across = vec![0f32; h * mw];
+    for (plane, out) in x.chunks_exact(h * w).zip(pooled.chunks_exact_mut(mh * mw)) {
+        for (row, sums) in plane.chunks_exact(w).zip(across.chunks_exact_mut(mw)) {
+            for (j, s) in sums.iter_mut().enumerate() {
+                *s = (0..side).map(|b| row[j + b * denser]).sum();
+            }
+        }
+        for (i, sums) in out.chunks_exact_mut(mw).enumerate() {
+            for (j, s) in sums.iter_mut().enumerate() {
+                *s = (0..side).map(|a| across[(i + a * denser) * mw + j]).sum::<f32>() / CELLS as f32;
+            }
+        }
+    }
+    let mut out = Vec::with_capacity(mh * mw);
+    for cell in 0..mh * mw {
+        let features: [f32; FEATURES] = std::array::from_fn(|c| pooled[c * mh * mw + cell]);
+        let mut hidden = [0f32; HIDDEN];
+        for ((z, wr), b) in hidden.iter_mut().zip(p[8].chunks_exact(FEATURES)).zip(p[9]) {
+            *z = (dot(wr, &features) + b).max(0.0);
+        }
+        out.push(dot(p[10], &hidden) + p[11][0]);
     }
     (mh, mw, out)
 }

@@ -27,7 +27,7 @@ impl ActivationMap {
         let sigmoid = |z: f32| 1.0 / (1.0 + (-z).exp());
         if *device == Device::flex() {
             let (height, width, logits) =
-                crate::hand_net::map(&model.flat(), &input, frame.height, frame.width);
+                crate::hand_net::map(&model.flat(), &input, frame.height, frame.width, 1);
             let data = logits.into_iter().map(sigmoid).collect();
             return Self { width, height, data };
         }

@@ -48,6 +48,16 @@ pub struct GraspNet {
     pub fc2: Conv2d,
 }
 
+/// Each layer's weight and bias names, in [`GraspNet::flat`]'s order (the ONNX initializers').
+pub const PARAM_NAMES: [(&str, &str); 6] = [
+    ("conv1.weight", "conv1.bias"),
+    ("conv2.weight", "conv2.bias"),
+    ("conv3.weight", "conv3.bias"),
+    ("conv4.weight", "conv4.bias"),
+    ("fc1.weight", "fc1.bias"),
+    ("fc2.weight", "fc2.bias"),
+];
+
 /// One parameter tensor: its name, shape and values (row-major, as ONNX stores them).
 #[derive(Debug, Clone, PartialEq)]
 pub struct NamedParam {
@@ -104,16 +114,8 @@ impl GraspNet {
 
     /// Every weight and bias, in layer order.
     pub fn params(&self) -> Vec<NamedParam> {
-        const NAMES: [(&str, &str); 6] = [
-            ("conv1.weight", "conv1.bias"),
-            ("conv2.weight", "conv2.bias"),
-            ("conv3.weight", "conv3.bias"),
-            ("conv4.weight", "conv4.bias"),
-            ("fc1.weight", "fc1.bias"),
-            ("fc2.weight", "fc2.bias"),
-        ];
         let mut out = Vec::new();
-        for ((_, layer), (wn, bn)) in self.layers().into_iter().zip(NAMES) {
+        for ((_, layer), (wn, bn)) in self.layers().into_iter().zip(PARAM_NAMES) {
             let w = layer.weight.val();
             out.push(NamedParam {
                 name: wn,
@@ -249,9 +251,9 @@ mod tests {
             .collect();
         let x = Tensor::<4>::from_data(TensorData::new(frame.clone(), [1, 3, h, w]), &d);
         let by_burn = to_vec(net.forward(x));
-        let (mh, mw, by_hand) = crate::hand_net::map(&net.flat(), &frame, h, w);
+        let (mh, mw, by_hand) = crate::hand_net::map(&net.flat(), &frame, h, w, 1);
         assert_eq!((mh, mw), (map_size(h), map_size(w)));
-        let tiny = crate::hand_net::map(&net.flat(), &frame[..3 * 100 * 203], 100, 203);
+        let tiny = crate::hand_net::map(&net.flat(), &frame[..3 * 100 * 203], 100, 203, 1);
         assert_eq!(
             tiny,
             (0, 0, vec![]),

@@ -105,3 +105,27 @@ fn tempdir(name: &str) -> PathBuf {
     std::fs::create_dir_all(&d).unwrap();
     d
 }
+
+/// What the host's native inference runs (host/native-graspnet): an export read back gives
+/// the network's own parameters, and only graspnet's graph is read back.
+#[test]
+fn an_export_reads_back_to_its_parameters_and_nothing_else_does() {
+    let device = Device::flex();
+    device.seed(21);
+    let net = GraspNet::new(&device);
+    let mut meta = geometry_metadata();
+    meta.push(("object".into(), "red_cube".into()));
+    let onnx = graspnet::export::to_onnx(&net, &meta);
+    let back = graspnet::export::read_onnx(&onnx).unwrap();
+    assert_eq!(back.flat, net.flat());
+    assert_eq!(back.metadata["object"], "red_cube");
+
+    // The same file with one layer's stride changed: a different network.
+    use prost::Message;
+    let mut proto = tract_onnx::pb::ModelProto::decode(onnx.as_slice()).unwrap();
+    let graph = proto.graph.as_mut().unwrap();
+    let conv4 = graph.node.iter_mut().filter(|n| n.op_type == "Conv").nth(3).unwrap();
+    conv4.attribute.iter_mut().find(|a| a.name == "strides").unwrap().ints = vec![1, 1];
+    let e = graspnet::export::read_onnx(&proto.encode_to_vec()).unwrap_err();
+    assert!(format!("{e:#}").contains("not GraspNet's"), "{e:#}");
+}
