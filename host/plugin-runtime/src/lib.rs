@@ -10,6 +10,7 @@
 mod cache;
 mod check;
 mod error;
+mod inference;
 mod plugin;
 mod runtime;
 mod state;
@@ -20,4 +21,8 @@ pub use plugin::Plugin;
 pub use runtime::{Limits, Loaded, Runtime};
 pub use swap::{HotPlugin, Source, SwapEvent};
 
-wasmtime::component::bindgen!({ path: "../../plugins/wit", world: "vision-plugin" });
+wasmtime::component::bindgen!({
+    path: "../../plugins/wit",
+    world: "vision-plugin",
+    with: { "cellhost:vision/inference.model": native_graspnet::Model },
+});

@@ -12,6 +12,8 @@ pub struct State {
     pub wasi: WasiCtx,
     pub table: ResourceTable,
     pub limiter: MemoryCap,
+    /// Native models the plugin holds (crate::inference).
+    pub models: usize,
 }
 
 impl State {
@@ -30,6 +32,7 @@ impl State {
                 limit: memory_bytes,
                 denied: false,
             },
+            models: 0,
         }
     }
 }

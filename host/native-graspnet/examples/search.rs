@@ -1,0 +1,51 @@
+//! The whole search's maps, natively: eleven 640x480 views (turned -50..50 degrees) of the red
+//! cube's demonstration frame (on every core), and one view alone; the median of 20, in
+//! milliseconds.
+//! The harness behind the native-inference figures in docs/benchmarks.md:
+//!
+//!     cargo run --release -p native-graspnet --example search
+
+use native_graspnet::{Model, View};
+use std::time::Instant;
+
+fn median(mut f: impl FnMut()) -> f64 {
+    f();
+    let mut t: Vec<f64> = (0..20)
+        .map(|_| {
+            let t = Instant::now();
+            f();
+            t.elapsed().as_secs_f64() * 1e3
+        })
+        .collect();
+    t.sort_by(f64::total_cmp);
+    t[t.len() / 2]
+}
+
+fn main() -> anyhow::Result<()> {
+    let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
+    let img = image::open(format!("{root}/graspnet/tests/fixtures/demos/red_cube/frame.png"))?.to_rgb8();
+    let (w, h) = (img.width() as usize, img.height() as usize);
+    let device = burn::prelude::Device::flex();
+    device.seed(0);
+    let mut meta = graspnet::export::geometry_metadata();
+    meta.push(("object".into(), "untrained".into()));
+    let onnx = graspnet::export::to_onnx(&graspnet::model::GraspNet::new(&device), &meta);
+    let model = Model::load(&onnx).map_err(anyhow::Error::msg)?;
+    let centre = ((w as f32 - 1.0) / 2.0, (h as f32 - 1.0) / 2.0);
+    let views: Vec<View> = (-5..=5)
+        .map(|k| View {
+            size: (w, h),
+            reference: centre,
+            at: centre,
+            deg: k as f32 * 10.0,
+        })
+        .collect();
+    let rgb = img.as_raw();
+    let all = median(|| drop(model.maps(w, h, rgb, &views).unwrap()));
+    let unturned = median(|| drop(model.maps(w, h, rgb, &views[5..6]).unwrap()));
+    let turned = median(|| drop(model.maps(w, h, rgb, &views[6..7]).unwrap()));
+    println!(
+        "11 views: {all:.1} ms; one view alone: unturned {unturned:.2} ms, turned 10 degrees {turned:.2} ms"
+    );
+    Ok(())
+}
