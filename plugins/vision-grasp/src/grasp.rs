@@ -17,13 +17,17 @@
 //! between two candidates is at the edge of what the network answers to from both. Same frames
 //! in the same order, same actions.
 
+use crate::maps::{Inference, Map, Maps};
 use crate::meta::ModelMeta;
-use crate::net::Net;
+use crate::net::{Net, Onnx};
 use crate::pixels::{Pixels, Window};
 use vision_servo::{Candidate, Decision, ServoConfig, decide};
 
 pub struct Grasp {
-    net: Net,
+    maps: Box<dyn Maps>,
+    meta: ModelMeta,
+    /// Whose maps: "host" or "wasm", and why not the host's when it could have been.
+    pub inference: (&'static str, Option<String>),
     servo: ServoConfig,
     rotations: Vec<f32>,
     /// The last sighting: where (frame pixels) and how turned.
@@ -40,22 +44,36 @@ pub struct Outcome {
     candidates: Vec<Candidate>,
 }
 
+/// The host's native inference for a model, where there is one (the component's import).
+pub type HostMaps<'a> = &'a dyn Fn(&[u8]) -> Result<Box<dyn Maps>, String>;
+
 impl Grasp {
-    pub fn new(model: &[u8], config: &str) -> Result<Self, String> {
-        let servo: ServoConfig = if config.trim().is_empty() {
-            ServoConfig::default()
-        } else {
-            serde_yaml::from_str(config).map_err(|e| format!("config: {e}"))?
-        };
+    /// `config`: the servo's settings (`ServoConfig`) and `inference` (`Inference`), YAML.
+    pub fn new(model: &[u8], config: &str, host: HostMaps) -> Result<Self, String> {
+        let (servo, inference) = settings(config)?;
         servo.check().map_err(|e| format!("config: {e}"))?;
-        let net = Net::from_onnx(model)?;
-        let rotations = if net.meta.rotation_invariant {
+        let onnx = Onnx::read(model)?;
+        let meta = onnx.meta.clone();
+        let (maps, inference): (Box<dyn Maps>, _) = match inference {
+            Inference::Wasm => (Box::new(Net::new(onnx)?), ("wasm", None)),
+            Inference::Host => (
+                host(model).map_err(|e| format!("inference: host: {e}"))?,
+                ("host", None),
+            ),
+            Inference::Auto => match host(model) {
+                Ok(maps) => (maps, ("host", None)),
+                Err(why) => (Box::new(Net::new(onnx)?), ("wasm", Some(why))),
+            },
+        };
+        let rotations = if meta.rotation_invariant {
             vec![0.0]
         } else {
             servo.rotations()
         };
         Ok(Self {
-            net,
+            maps,
+            meta,
+            inference,
             servo,
             rotations,
             track: None,
@@ -64,22 +82,25 @@ impl Grasp {
     }
 
     pub fn meta(&self) -> &ModelMeta {
-        &self.net.meta
+        &self.meta
     }
 
-    /// The unrotated activation map of a frame: (values, rows, columns).
-    pub fn map(
-        &mut self,
-        width: usize,
-        height: usize,
-        rgb: &[u8],
-    ) -> Result<(Vec<f32>, usize, usize), String> {
-        let planes = Pixels::new(&self.net.meta, width, height, rgb)?.planes();
-        self.net.run(&planes.data, [1, 3, height, width])
+    /// The unrotated activation map of a frame.
+    pub fn map(&mut self, width: usize, height: usize, rgb: &[u8]) -> Result<Map, String> {
+        let pixels = Pixels::new(&self.meta, width, height, rgb)?;
+        let centre = ((width as f32 - 1.0) / 2.0, (height as f32 - 1.0) / 2.0);
+        let whole = Window {
+            size: (width, height),
+            reference: centre,
+            at: centre,
+            deg: 0.0,
+        };
+        let mut maps = self.maps.maps(&pixels, &[whole])?;
+        maps.pop().ok_or_else(|| "no map".to_string())
     }
 
     pub fn step(&mut self, width: usize, height: usize, rgb: &[u8]) -> Result<Outcome, String> {
-        let planes = Pixels::new(&self.net.meta, width, height, rgb)?;
+        let planes = Pixels::new(&self.meta, width, height, rgb)?;
         let tracking = self.servo.track_radius_px > 0.0;
         if let Some(last) = self.track.take() {
             // Lost at the turns next to the last, the block is still where it was a frame
@@ -115,26 +136,21 @@ impl Grasp {
             true => self.servo.half_step_rotations(),
             false => self.rotations.clone(),
         };
-        let mut candidates = Vec::with_capacity(rotations.len());
-        let unrotated = planes.planes();
-        let mut turned = Vec::new();
-        for &deg in &rotations {
-            let input = if deg == 0.0 {
-                &unrotated.data
-            } else {
-                turned.clear();
-                let window = Window {
-                    size: (w, h),
-                    reference: centre,
-                    at: centre,
-                    deg,
-                };
-                unrotated.window_into(&window, &mut turned);
-                &turned
-            };
-            let (map, rows, cols) = self.net.run(input, [1, 3, h, w])?;
-            candidates.push(self.candidate(&map, rows, cols, centre, centre, deg));
-        }
+        let windows: Vec<Window> = rotations
+            .iter()
+            .map(|&deg| Window {
+                size: (w, h),
+                reference: centre,
+                at: centre,
+                deg,
+            })
+            .collect();
+        let maps = self.maps.maps(planes, &windows)?;
+        let candidates: Vec<Candidate> = maps
+            .iter()
+            .zip(&windows)
+            .map(|(map, window)| candidate(map, centre, centre, window.deg))
+            .collect();
         Ok(outcome(
             decide(&self.servo, &candidates, w as u32, h as u32),
             candidates,
@@ -159,7 +175,7 @@ impl Grasp {
 
     /// A window around the last sighting, turned by each of `rotations` (0 first).
     fn around(&mut self, planes: &Pixels, last: Candidate, rotations: Vec<f32>) -> Result<Outcome, String> {
-        let m = &self.net.meta;
+        let m = &self.meta;
         let cells = (self.servo.track_radius_px / m.stride).ceil().max(1.0);
         let side = m.crop_size + 2 * (cells * m.stride) as usize;
         // The window's pixel under its centre cell goes on the last sighting.
@@ -173,49 +189,49 @@ impl Grasp {
                 deg,
             })
             .collect();
-        let region = planes.for_windows(&windows);
-        // One window per run: tract 0.23 runs a batch of n windows several times slower than n
-        // single runs (measured: 3 x 176 px, 6.6 ms batched, 3.4 ms one by one).
-        let mut input = Vec::with_capacity(3 * side * side);
-        let mut candidates = Vec::with_capacity(windows.len());
-        for window in &windows {
-            input.clear();
-            region.window_into(window, &mut input);
-            let (map, rows, cols) = self.net.run(&input, [1, 3, side, side])?;
-            let r = (reference, reference);
-            candidates.push(self.candidate(&map, rows, cols, r, window.at, window.deg));
-        }
+        let maps = self.maps.maps(planes, &windows)?;
+        let r = (reference, reference);
+        let candidates: Vec<Candidate> = maps
+            .iter()
+            .zip(&windows)
+            .map(|(map, window)| candidate(map, r, window.at, window.deg))
+            .collect();
         let (w, h) = (planes.width as u32, planes.height as u32);
         Ok(outcome(
             decide(&self.servo.tracking(), &candidates, w, h),
             candidates,
         ))
     }
+}
 
-    /// The best cell of the map of a window turned `deg`, whose pixel `reference` lies on frame
-    /// point `anchor`: its score and where it is in the frame.
-    fn candidate(
-        &self,
-        map: &[f32],
-        rows: usize,
-        cols: usize,
-        reference: (f32, f32),
-        anchor: (f32, f32),
-        deg: f32,
-    ) -> Candidate {
-        let (offset, stride) = (self.net.meta.offset, self.net.meta.stride);
-        let (i, j) = peak(map, rows, cols);
-        let (dx, dy) = (
-            offset + stride * j - reference.0,
-            offset + stride * i - reference.1,
-        );
-        let (s, c) = deg.to_radians().sin_cos();
-        Candidate {
-            rotation_deg: deg,
-            score: map.iter().copied().fold(0.0, f32::max),
-            u: anchor.0 + c * dx + s * dy,
-            v: anchor.1 - s * dx + c * dy,
-        }
+/// The servo's settings and the inference to use, from the configure string.
+fn settings(config: &str) -> Result<(ServoConfig, Inference), String> {
+    if config.trim().is_empty() {
+        return Ok((ServoConfig::default(), Inference::default()));
+    }
+    let mut value: serde_yaml::Value = serde_yaml::from_str(config).map_err(|e| format!("config: {e}"))?;
+    let inference = match value.as_mapping_mut().and_then(|m| m.remove("inference")) {
+        Some(v) => serde_yaml::from_value(v).map_err(|e| format!("config: inference: {e}"))?,
+        None => Inference::default(),
+    };
+    let servo = serde_yaml::from_value(value).map_err(|e| format!("config: {e}"))?;
+    Ok((servo, inference))
+}
+
+/// The best cell of the map of a window turned `deg`, whose pixel `reference` lies on frame
+/// point `anchor`: its score and where it is in the frame.
+fn candidate(map: &Map, reference: (f32, f32), anchor: (f32, f32), deg: f32) -> Candidate {
+    let (i, j) = peak(&map.values, map.rows, map.cols);
+    let (dx, dy) = (
+        map.offset + map.stride * j - reference.0,
+        map.offset + map.stride * i - reference.1,
+    );
+    let (s, c) = deg.to_radians().sin_cos();
+    Candidate {
+        rotation_deg: deg,
+        score: map.values.iter().copied().fold(0.0, f32::max),
+        u: anchor.0 + c * dx + s * dy,
+        v: anchor.1 - s * dx + c * dy,
     }
 }
 

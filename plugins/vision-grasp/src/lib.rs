@@ -7,11 +7,15 @@
 
 pub mod dense;
 pub mod grasp;
+pub mod maps;
 pub mod meta;
 pub mod net;
 pub mod pixels;
 
+use cellhost::vision::inference::{Model, View};
 use grasp::Grasp;
+use maps::{Map, Maps};
+use pixels::{Pixels, Window};
 use std::cell::RefCell;
 
 wit_bindgen::generate!({ path: "../wit", world: "vision-plugin" });
@@ -28,10 +32,15 @@ struct Plugin;
 
 impl Guest for Plugin {
     fn configure(model: Vec<u8>, config: String) -> Result<(), String> {
-        let g = Grasp::new(&model, &config)?;
+        let g = Grasp::new(&model, &config, &|onnx| {
+            Ok(Box::new(HostMaps(Model::load(onnx)?)) as Box<dyn Maps>)
+        })?;
+        let (inference, why) = &g.inference;
+        let why = why.as_ref().map(|w| format!(" ({w})")).unwrap_or_default();
+        let object = &g.meta().object;
         log(
             Level::Info,
-            &format!("vision-grasp: GraspNet for {}", g.meta().object),
+            &format!("vision-grasp: GraspNet for {object}, inference: {inference}{why}"),
         );
         STATE.with(|s| *s.borrow_mut() = Some(g));
         Ok(())
@@ -56,16 +65,52 @@ impl Guest for Plugin {
 
     fn activation(frame: Frame) -> Result<Heatmap, String> {
         with(|g| {
-            let (values, rows, cols) = g.map(frame.width as usize, frame.height as usize, &frame.rgb)?;
-            let m = g.meta();
+            let m = g.map(frame.width as usize, frame.height as usize, &frame.rgb)?;
             Ok(Heatmap {
-                width: cols as u32,
-                height: rows as u32,
-                values,
+                width: m.cols as u32,
+                height: m.rows as u32,
+                values: m.values,
                 stride: m.stride,
                 offset: m.offset,
             })
         })
+    }
+}
+
+/// The host's GraspNet, through the `inference` import.
+struct HostMaps(Model);
+
+impl Maps for HostMaps {
+    fn maps(&mut self, frame: &Pixels, windows: &[Window]) -> Result<Vec<Map>, String> {
+        let frame = Frame {
+            width: frame.width as u32,
+            height: frame.height as u32,
+            rgb: frame.rgb().to_vec(),
+            stamp_ns: 0,
+        };
+        let views: Vec<View> = windows
+            .iter()
+            .map(|w| View {
+                width: w.size.0 as u32,
+                height: w.size.1 as u32,
+                reference_u: w.reference.0,
+                reference_v: w.reference.1,
+                at_u: w.at.0,
+                at_v: w.at.1,
+                deg: w.deg,
+            })
+            .collect();
+        let maps = self.0.maps(&frame, &views)?;
+        Ok(maps
+            .into_iter()
+            .map(|m| Map {
+                values: m.values,
+                rows: m.height as usize,
+                cols: m.width as usize,
+                stride: m.stride,
+                offset: m.offset,
+            })
+            .collect())
     }
 }
 

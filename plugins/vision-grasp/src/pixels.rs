@@ -73,6 +73,11 @@ impl<'a> Pixels<'a> {
         })
     }
 
+    /// The frame's bytes, RGB8.
+    pub fn rgb(&self) -> &[u8] {
+        self.rgb
+    }
+
     /// The whole frame.
     pub fn planes(&self) -> Planes {
         self.region(0, 0, self.width, self.height)
@@ -118,6 +123,14 @@ impl<'a> Pixels<'a> {
 }
 
 impl Planes {
+    /// Whether `window` is this box itself, unturned: the whole frame, as it is.
+    pub fn is_the_whole(&self, window: &Window) -> bool {
+        (self.x0, self.y0, self.width, self.height) == (0, 0, self.frame.0, self.frame.1)
+            && window.size == self.frame
+            && window.deg == 0.0
+            && window.reference == window.at
+    }
+
     /// Appends `window`'s 3 normalised planes to `out`. The box must hold every sample
     /// (`Pixels::for_windows`).
     pub fn window_into(&self, window: &Window, out: &mut Vec<f32>) {

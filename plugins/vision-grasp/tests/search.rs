@@ -5,6 +5,7 @@ use burn::prelude::Device;
 use graspnet::export::{geometry_metadata, to_onnx};
 use graspnet::model::GraspNet;
 use vision_grasp::grasp::Grasp;
+use vision_grasp::maps::Maps;
 use vision_servo::ServoConfig;
 
 /// A network that sees nothing anywhere: zero weights, a strongly negative last bias.
@@ -20,7 +21,9 @@ fn blind_model() -> Vec<u8> {
 
 #[test]
 fn searches_alternate_between_the_candidates_and_the_half_steps_while_nothing_is_seen() {
-    let mut grasp = Grasp::new(&blind_model(), "").unwrap();
+    let no_host = |_: &[u8]| -> Result<Box<dyn Maps>, String> { Err("no host here".into()) };
+    let mut grasp = Grasp::new(&blind_model(), "", &no_host).unwrap();
+    assert_eq!(grasp.inference.0, "wasm");
     let (w, h) = (320, 240);
     let frame = vec![128u8; 3 * w * h];
     let cfg = ServoConfig::default();
