@@ -83,30 +83,52 @@ fn main() -> anyhow::Result<()> {
         configure_budget: Duration::from_secs(120),
     };
     // The untrained model's scores hover near 0.5: a floor of 0 makes it "see" the target, so
-    // that the tracking steps are what is timed.
-    let runs_of: [(&str, Vec<u8>, &str, &str); 3] = [
+    // that the tracking steps are what is timed. vision_grasp runs its GraspNet both ways: by
+    // tract inside the component, and by the host through the `inference` import.
+    let whole = "track_radius_px: 0\nconfidence_floor: 0";
+    let runs_of: [(&str, Vec<u8>, String, &str); 5] = [
         (
             "vision_grasp",
             onnx.clone(),
-            "track_radius_px: 0\nconfidence_floor: 0",
-            "whole frame",
+            format!("{whole}\ninference: wasm"),
+            "whole frame, in wasm",
         ),
-        ("vision_grasp", onnx.clone(), "confidence_floor: 0", "tracking"),
+        (
+            "vision_grasp",
+            onnx.clone(),
+            "confidence_floor: 0\ninference: wasm".into(),
+            "tracking, in wasm",
+        ),
+        (
+            "vision_grasp",
+            onnx.clone(),
+            format!("{whole}\ninference: host"),
+            "whole frame, host inference",
+        ),
+        (
+            "vision_grasp",
+            onnx.clone(),
+            "confidence_floor: 0\ninference: host".into(),
+            "tracking, host inference",
+        ),
         (
             "template_match",
             std::fs::read(demo)?,
-            "confidence_floor: 0",
+            "confidence_floor: 0".into(),
             "whole frame",
         ),
     ];
     for (name, model, config, how) in runs_of {
         let loaded = runtime.load(&target.join(format!("wasm32-wasip2/release/{name}.wasm")))?;
-        let mut p = runtime.instantiate(&loaded, limits, &model, config)?;
+        let mut p = runtime.instantiate(&loaded, limits, &model, &config)?;
         let first = Instant::now();
         let a = p.step(&frame)?;
         let first = first.elapsed().as_secs_f64() * 1e3;
-        if how == "tracking" {
-            report(&format!("{name} first step (whole search, then a window)"), first);
+        if let Some(inference) = how.strip_prefix("tracking, ") {
+            report(
+                &format!("{name} first step, {inference} (whole search, then a window)"),
+                first,
+            );
         }
         report(
             &format!(

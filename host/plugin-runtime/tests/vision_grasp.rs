@@ -1,7 +1,9 @@
 //! The GraspNet plugin inside the sandbox, with a model trained by the graspnet crate on the
 //! simulator's demonstration frame: it points at the block and finds how it is turned, in
 //! frames made from the demonstration and in scenes the simulator rendered (moved, turned,
-//! other blocks around; tests/fixtures/scenes, recorded by `cargo xtask fixtures`).
+//! other blocks around; tests/fixtures/scenes, recorded by `cargo xtask fixtures`). Both ways
+//! the plugin can run its network: by the host's native inference (its import) and by tract
+//! inside the component.
 
 mod common;
 
@@ -16,6 +18,8 @@ use std::sync::atomic::AtomicBool;
 use std::time::{Duration, Instant};
 
 const OBJECT: &str = "purple_l";
+/// The plugin's two inference paths.
+const BOTH: [&str; 2] = ["inference: host", "inference: wasm"];
 
 /// Trained once for all tests of this file.
 fn trained_model() -> Vec<u8> {
@@ -68,7 +72,7 @@ fn points_at_the_block_and_finds_its_rotation_within_one_step() {
     let demo = demo_image(OBJECT);
     // Each from a fresh instance: a whole-frame search, then its refinement. Moved off the map's
     // grid and turned at once: the dense map (8 px) and the refining window find it.
-    for (du, dv, deg) in [
+    for (m, config) in [
         (0.0, 0.0, 0.0),
         (64.0, -40.0, 0.0),
         (-48.0, 32.0, 0.0),
@@ -80,11 +84,18 @@ fn points_at_the_block_and_finds_its_rotation_within_one_step() {
         // Between two candidate rotations: the nearer one wins.
         (0.0, 0.0, 15.0),
         (20.0, -12.0, 25.0),
-    ] {
-        let mut p = rt.instantiate(&loaded, limits, &model, "").unwrap();
+    ]
+    .into_iter()
+    .flat_map(|m| BOTH.map(|config| (m, config)))
+    {
+        let (du, dv, deg) = m;
+        let mut p = rt.instantiate(&loaded, limits, &model, config).unwrap();
         let t = Instant::now();
         let a = p.step(&frame_from(&moved(&demo, du, dv, deg), 0)).unwrap();
-        println!("moved ({du}, {dv}) turned {deg}: {a:?} in {:?}", t.elapsed());
+        println!(
+            "{config}: moved ({du}, {dv}) turned {deg}: {a:?} in {:?}",
+            t.elapsed()
+        );
         assert!(a.seen, "not seen");
         assert!(
             (a.du - du).hypot(a.dv - dv) < 6.0,
@@ -115,25 +126,107 @@ fn points_at_the_block_and_finds_its_rotation_within_one_step() {
             (40.0 * f, -30.0 * f, 30.0 * f)
         })
         .collect();
-    let run = || {
-        let mut p = rt.instantiate(&loaded, limits, &model, "").unwrap();
+    let run = |config| {
+        let mut p = rt.instantiate(&loaded, limits, &model, config).unwrap();
         path.iter()
             .map(|&(du, dv, deg)| p.step(&frame_from(&moved(&demo, du, dv, deg), 0)).unwrap())
             .collect::<Vec<_>>()
     };
-    let actions = run();
-    for (k, (a, &(du, dv, deg))) in actions.iter().zip(&path).enumerate() {
-        println!("tracking ({du:.1}, {dv:.1}) turned {deg:.1}: {a:?}");
-        assert!(a.seen, "lost at step {k}");
-        assert!((a.du - du).hypot(a.dv - dv) < 6.0, "step {k}: {a:?}");
-        assert!((a.yaw_deg - deg).abs() < 10.0, "step {k}: {a:?}");
-        if k > 0 {
-            assert!(a.rotations_deg.len() <= 4, "step {k} searched everything: {a:?}");
+    for config in BOTH {
+        let actions = run(config);
+        for (k, (a, &(du, dv, deg))) in actions.iter().zip(&path).enumerate() {
+            println!("{config}: tracking ({du:.1}, {dv:.1}) turned {deg:.1}: {a:?}");
+            assert!(a.seen, "lost at step {k}");
+            assert!((a.du - du).hypot(a.dv - dv) < 6.0, "step {k}: {a:?}");
+            assert!((a.yaw_deg - deg).abs() < 10.0, "step {k}: {a:?}");
+            if k > 0 {
+                assert!(a.rotations_deg.len() <= 4, "step {k} searched everything: {a:?}");
+            }
         }
+        assert!(actions.last().unwrap().aligned);
+        // Deterministic: the same frames in the same order, the same actions.
+        assert_eq!(format!("{:?}", run(config)), format!("{actions:?}"));
     }
-    assert!(actions.last().unwrap().aligned);
-    // Deterministic: the same frames in the same order, the same actions.
-    assert_eq!(format!("{:?}", run()), format!("{actions:?}"));
+}
+
+#[test]
+fn the_hosts_inference_and_the_plugins_own_give_the_same_actions() {
+    let dir = root()
+        .join("host/plugin-runtime/tests/fixtures/scenes")
+        .join(OBJECT);
+    let scenes = graspnet::scene::load(&dir).unwrap();
+    let model = trained_model();
+    let rt = runtime();
+    let loaded = rt.load(&wasm("vision-grasp")).unwrap();
+    let mut frames: Vec<_> = scenes
+        .iter()
+        .map(|s| frame_from(&image::open(dir.join(&s.frame)).unwrap().to_rgb8(), 0))
+        .collect();
+    frames.push(frame_from(&moved(&demo_image(OBJECT), 21.0, -13.0, -25.0), 0));
+    for frame in &frames {
+        let [host, own] = BOTH.map(|config| {
+            let mut p = rt.instantiate(&loaded, LIMITS, &model, config).unwrap();
+            let first = p.step(frame).unwrap();
+            (first, p.step(frame).unwrap(), p.activation(frame).unwrap())
+        });
+        println!("host {:?}\nwasm {:?}", host.0, own.0);
+        for (h, w) in [(&host.0, &own.0), (&host.1, &own.1)] {
+            assert_eq!(
+                (h.seen, h.aligned, h.rotation_index),
+                (w.seen, w.aligned, w.rotation_index)
+            );
+            assert_eq!(h.rotations_deg, w.rotations_deg);
+            assert!(
+                (h.du - w.du).abs() < 0.01 && (h.dv - w.dv).abs() < 0.01,
+                "{h:?} / {w:?}"
+            );
+            assert!((h.score - w.score).abs() < 1e-5, "{h:?} / {w:?}");
+        }
+        let (h, w) = (&host.2, &own.2);
+        assert_eq!(
+            (h.width, h.height, h.stride, h.offset),
+            (w.width, w.height, w.stride, w.offset)
+        );
+        let worst = h
+            .values
+            .iter()
+            .zip(&w.values)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0f32, f32::max);
+        assert!(worst < 1e-5, "the maps differ by {worst}");
+    }
+}
+
+#[test]
+fn a_model_the_host_cannot_run_stays_in_the_plugin_or_is_refused() {
+    // A graspnet network whose metadata says nothing of its pixels' layout: the plugin does
+    // not need that key, the host's check of graspnet's geometry does.
+    let device = Device::flex();
+    let mut meta = graspnet::export::geometry_metadata();
+    meta.retain(|(k, _)| k != "pixel_layout");
+    meta.push(("object".into(), "untrained".into()));
+    let onnx = graspnet::export::to_onnx(&graspnet::model::GraspNet::new(&device), &meta);
+    let rt = runtime();
+    let loaded = rt.load(&wasm("vision-grasp")).unwrap();
+    let e = rt
+        .instantiate(&loaded, LIMITS, &onnx, "inference: host")
+        .err()
+        .unwrap();
+    assert!(
+        e.to_string().contains("the host cannot run this model natively"),
+        "{e}"
+    );
+    assert!(e.to_string().contains("pixel_layout"), "{e}");
+    let frame = frame_from(&demo_image(OBJECT), 0);
+    for config in ["", "inference: auto", "inference: wasm"] {
+        let mut p = rt.instantiate(&loaded, LIMITS, &onnx, config).unwrap();
+        p.step(&frame).unwrap();
+    }
+    let e = rt
+        .instantiate(&loaded, LIMITS, &onnx, "inference: gpu")
+        .err()
+        .unwrap();
+    assert!(e.to_string().contains("inference"), "{e}");
 }
 
 #[test]
@@ -154,13 +247,13 @@ fn finds_the_block_in_scenes_the_simulator_rendered() {
     let model = trained_model();
     let rt = runtime();
     let loaded = rt.load(&wasm("vision-grasp")).unwrap();
-    for s in &scenes {
+    for (s, config) in scenes.iter().flat_map(|s| BOTH.map(|c| (s, c))) {
         let img = image::open(dir.join(&s.frame)).unwrap().to_rgb8();
-        let mut p = rt.instantiate(&loaded, LIMITS, &model, "").unwrap();
+        let mut p = rt.instantiate(&loaded, LIMITS, &model, config).unwrap();
         let a = p.step(&frame_from(&img, 0)).unwrap();
         let (du, dv) = ((s.aim[0] - 319.5) as f32, (s.aim[1] - 239.5) as f32);
         println!(
-            "{}: moved {:?} m, turned {} on the table, {} in the image, block at {:?}, among {:?}: {a:?}",
+            "{config}, {}: moved {:?} m, turned {} on the table, {} in the image, block at {:?}, among {:?}: {a:?}",
             s.frame, s.moved_m, s.turned_on_table_deg, s.turned_deg, s.block_pixel, s.others
         );
         assert!(a.seen, "{}: not seen", s.frame);
