@@ -124,8 +124,9 @@ fn an_export_reads_back_to_its_parameters_and_nothing_else_does() {
     use prost::Message;
     let mut proto = tract_onnx::pb::ModelProto::decode(onnx.as_slice()).unwrap();
     let graph = proto.graph.as_mut().unwrap();
-    let conv4 = graph.node.iter_mut().filter(|n| n.op_type == "Conv").nth(3).unwrap();
-    conv4.attribute.iter_mut().find(|a| a.name == "strides").unwrap().ints = vec![1, 1];
+    let conv4 = graph.node.iter_mut().find(|n| n.output == ["c4"]).unwrap();
+    let strides = conv4.attribute.iter_mut().find(|a| a.name == "strides");
+    strides.unwrap().ints = vec![1, 1];
     let e = graspnet::export::read_onnx(&proto.encode_to_vec()).unwrap_err();
     assert!(format!("{e:#}").contains("not GraspNet's"), "{e:#}");
 }
