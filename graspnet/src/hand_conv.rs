@@ -88,28 +88,32 @@ impl Conv {
     /// The input `[c_in, height, width]` split into its stride phases: the phase `(py, px)` of
     /// channel `ci` holds pixels `(i*s + py, j*s + px)` at `(i, j)`.
     pub(crate) fn split(&self, x: &[f32], phased: &mut [f32]) {
-        let (h, s, pw) = (self.height, self.stride, self.phase().1);
         for (r, row) in x.chunks_exact(self.width).enumerate() {
-            let (ci, y) = (r / h, r % h);
-            let at = |px| self.phase_of(ci, y % s, px) + (y / s) * pw;
-            if s == 2 {
-                // Whole pairs, so that the compiler can vectorise the deinterleave.
-                let pairs = row.len() / 2;
-                let (before, odd) = phased.split_at_mut(at(1));
-                let even = &mut before[at(0)..at(0) + row.len().div_ceil(2)];
-                let halves = even.iter_mut().zip(&mut odd[..pairs]);
-                for ((e, o), pair) in halves.zip(row.chunks_exact(2)) {
-                    (*e, *o) = (pair[0], pair[1]);
-                }
-                if row.len() % 2 == 1 {
-                    even[pairs] = row[row.len() - 1];
-                }
-            } else if s == 1 {
-                phased[at(0)..at(0) + row.len()].copy_from_slice(row);
-            } else {
-                for (x, v) in row.iter().enumerate() {
-                    phased[at(x % s) + x / s] = *v;
-                }
+            self.split_row(r / self.height, r % self.height, row, phased);
+        }
+    }
+
+    /// Row `y` of input channel `ci` into its stride phases.
+    fn split_row(&self, ci: usize, y: usize, row: &[f32], phased: &mut [f32]) {
+        let (s, pw) = (self.stride, self.phase().1);
+        let at = |px| self.phase_of(ci, y % s, px) + (y / s) * pw;
+        if s == 2 {
+            // Whole pairs, so that the compiler can vectorise the deinterleave.
+            let pairs = row.len() / 2;
+            let (before, odd) = phased.split_at_mut(at(1));
+            let even = &mut before[at(0)..at(0) + row.len().div_ceil(2)];
+            let halves = even.iter_mut().zip(&mut odd[..pairs]);
+            for ((e, o), pair) in halves.zip(row.chunks_exact(2)) {
+                (*e, *o) = (pair[0], pair[1]);
+            }
+            if row.len() % 2 == 1 {
+                even[pairs] = row[row.len() - 1];
+            }
+        } else if s == 1 {
+            phased[at(0)..at(0) + row.len()].copy_from_slice(row);
+        } else {
+            for (x, v) in row.iter().enumerate() {
+                phased[at(x % s) + x / s] = *v;
             }
         }
     }
@@ -239,6 +243,46 @@ impl Conv {
         self.forward_phased_then(w, bias, s, y, then)
     }
 
+    /// [`Self::forward_relu_phased`], its output written straight into the phased input of
+    /// `next` (the layer after it, in `next_s`) instead of out whole for `next` to split: for
+    /// inference, where no one needs the output itself.
+    pub fn forward_relu_phased_into(
+        &self,
+        w: &Weights,
+        bias: &[f32],
+        s: &mut Scratch,
+        next: &Conv,
+        next_s: &mut Scratch,
+    ) {
+        assert_eq!(
+            (next.c_in, next.height, next.width),
+            (self.c_out, self.out().0, self.out().1)
+        );
+        let ((oh, ow), pw, span) = (self.out(), self.phase().1, self.span());
+        self.products(w, s);
+        let mut row = vec![0f32; ow];
+        for c in 0..self.c_out {
+            for i in 0..oh {
+                let from = &s.wide[c * span + i * pw..][..ow];
+                row.iter_mut()
+                    .zip(from)
+                    .for_each(|(t, v)| *t = (v + bias[c]).max(0.0));
+                next.split_row(c, i, &row, &mut next_s.phased);
+            }
+        }
+    }
+
+    /// The kernels' products over the phased input, into `s.wide`: the output at the tap rows'
+    /// width, before its bias.
+    fn products(&self, w: &Weights, s: &mut Scratch) {
+        let (span, taps) = (self.span(), self.taps());
+        for g in 0..self.groups() {
+            let w = &w.grouped[g * taps * GROUP..(g + 1) * taps * GROUP];
+            let out = &mut s.wide[g * GROUP * span..(g + 1) * GROUP * span];
+            (s.kernels.forward)(w, &s.starts, &s.phased, span, out);
+        }
+    }
+
     fn forward_phased_then(
         &self,
         w: &Weights,
@@ -247,12 +291,8 @@ impl Conv {
         y: &mut [f32],
         then: impl Fn(f32) -> f32,
     ) {
-        let ((_, ow), pw, span, taps) = (self.out(), self.phase().1, self.span(), self.taps());
-        for g in 0..self.groups() {
-            let w = &w.grouped[g * taps * GROUP..(g + 1) * taps * GROUP];
-            let out = &mut s.wide[g * GROUP * span..(g + 1) * GROUP * span];
-            (s.kernels.forward)(w, &s.starts, &s.phased, span, out);
-        }
+        let ((_, ow), pw, span) = (self.out(), self.phase().1, self.span());
+        self.products(w, s);
         for (c, plane) in y.chunks_exact_mut(self.plane()).enumerate() {
             let rows = s.wide[c * span..].chunks_exact(pw);
             for (to, from) in plane.chunks_exact_mut(ow).zip(rows) {

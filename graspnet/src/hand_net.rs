@@ -251,8 +251,8 @@ struct FrameWorker {
     key: (usize, usize, usize),
     convs: [Conv; 4],
     scratch: [Scratch; 4],
-    /// Each convolution's output after its ReLU.
-    h: [Vec<f32>; 4],
+    /// conv4's output after its ReLU (each layer before writes into the next one's phases).
+    last: Vec<f32>,
 }
 
 thread_local! {
@@ -283,27 +283,25 @@ impl FrameWorker {
             key,
             convs,
             scratch: convs.map(|c| c.scratch()),
-            h: convs.map(|c| vec![0f32; c.output_len()]),
+            last: vec![0f32; convs[3].output_len()],
         }
     }
 
     fn map(&mut self, p: &[&[f32]; 12], fill: impl FnOnce(&Conv, &mut [f32])) -> (usize, usize, Vec<f32>) {
         let first = &self.convs[0];
         fill(first, first.phased_mut(&mut self.scratch[0]));
-        first.forward_relu_phased(&first.weights(p[0]), p[1], &mut self.scratch[0], &mut self.h[0]);
-        for (l, conv) in self.convs.iter().enumerate().skip(1) {
-            let (before, from) = self.h.split_at_mut(l);
-            let weights = conv.weights(p[2 * l]);
-            conv.forward_relu(
-                &before[l - 1],
-                &weights,
-                p[2 * l + 1],
-                &mut self.scratch[l],
-                &mut from[0],
-            );
+        // Each layer's output goes straight into the next one's stride phases; only conv4's
+        // is written out, for the pool.
+        for l in 0..3 {
+            let (conv, weights) = (&self.convs[l], self.convs[l].weights(p[2 * l]));
+            let (this, next) = self.scratch.split_at_mut(l + 1);
+            let next_conv = &self.convs[l + 1];
+            conv.forward_relu_phased_into(&weights, p[2 * l + 1], &mut this[l], next_conv, &mut next[0]);
         }
+        let last = &self.convs[3];
+        last.forward_relu_phased(&last.weights(p[6]), p[7], &mut self.scratch[3], &mut self.last);
         let (h, w) = self.convs[3].out();
-        pool_and_score(p, &self.h[3], h, w, self.key.2)
+        pool_and_score(p, &self.last, h, w, self.key.2)
     }
 }
 
@@ -319,30 +317,41 @@ fn pool_and_score(
     let side = CELLS.isqrt();
     let reach = (side - 1) * denser;
     let (mh, mw) = (h.saturating_sub(reach), w.saturating_sub(reach));
-    // The pool as a sum along rows, then along columns, each over `side` cells `denser` apart.
-    let mut pooled = vec![0f32; FEATURES * mh * mw];
+    // The pool as a sum along rows, then along columns, each over `side` cells `denser` apart;
+    // then the two 1x1 layers. Every loop runs along a row of cells, so that it vectorises;
+    // each cell's sums keep the order of a sum over its own window and a dot product.
+    let cells = mh * mw;
+    let mut pooled = vec![0f32; FEATURES * cells];
     let mut across = vec![0f32; h * mw];
-    for (plane, out) in x.chunks_exact(h * w).zip(pooled.chunks_exact_mut(mh * mw)) {
+    for (plane, out) in x.chunks_exact(h * w).zip(pooled.chunks_exact_mut(cells)) {
         for (row, sums) in plane.chunks_exact(w).zip(across.chunks_exact_mut(mw)) {
-            for (j, s) in sums.iter_mut().enumerate() {
-                *s = (0..side).map(|b| row[j + b * denser]).sum();
+            sums.copy_from_slice(&row[..mw]);
+            for b in 1..side {
+                sums.iter_mut().zip(&row[b * denser..]).for_each(|(s, v)| *s += v);
             }
         }
         for (i, sums) in out.chunks_exact_mut(mw).enumerate() {
-            for (j, s) in sums.iter_mut().enumerate() {
-                *s = (0..side).map(|a| across[(i + a * denser) * mw + j]).sum::<f32>() / CELLS as f32;
+            sums.copy_from_slice(&across[i * mw..][..mw]);
+            for a in 1..side {
+                let next = &across[(i + a * denser) * mw..][..mw];
+                sums.iter_mut().zip(next).for_each(|(s, v)| *s += v);
             }
+            sums.iter_mut().for_each(|s| *s /= CELLS as f32);
         }
     }
-    let mut out = Vec::with_capacity(mh * mw);
-    for cell in 0..mh * mw {
-        let features: [f32; FEATURES] = std::array::from_fn(|c| pooled[c * mh * mw + cell]);
-        let mut hidden = [0f32; HIDDEN];
-        for ((z, wr), b) in hidden.iter_mut().zip(p[8].chunks_exact(FEATURES)).zip(p[9]) {
-            *z = (dot(wr, &features) + b).max(0.0);
+    let (mut out, mut z) = (vec![0f32; cells], vec![0f32; cells]);
+    for k in 0..HIDDEN {
+        z.fill(0.0);
+        for (c, plane) in pooled.chunks_exact(cells).enumerate() {
+            let wkc = p[8][k * FEATURES + c];
+            z.iter_mut().zip(plane).for_each(|(z, f)| *z += wkc * f);
         }
-        out.push(dot(p[10], &hidden) + p[11][0]);
+        let (bk, w2) = (p[9][k], p[10][k]);
+        out.iter_mut()
+            .zip(&z)
+            .for_each(|(o, z)| *o += w2 * (z + bk).max(0.0));
     }
+    out.iter_mut().for_each(|o| *o += p[11][0]);
     (mh, mw, out)
 }
 
