@@ -261,12 +261,10 @@ impl Conv {
         let ((oh, ow), pw, span) = (self.out(), self.phase().1, self.span());
         self.products(w, s);
         let mut row = vec![0f32; ow];
-        for c in 0..self.c_out {
+        for (c, &b) in bias.iter().enumerate().take(self.c_out) {
             for i in 0..oh {
                 let from = &s.wide[c * span + i * pw..][..ow];
-                row.iter_mut()
-                    .zip(from)
-                    .for_each(|(t, v)| *t = (v + bias[c]).max(0.0));
+                row.iter_mut().zip(from).for_each(|(t, v)| *t = (v + b).max(0.0));
                 next.split_row(c, i, &row, &mut next_s.phased);
             }
         }
