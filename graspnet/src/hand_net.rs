@@ -237,16 +237,26 @@ pub fn map_of(
     }
     let key = (height, width, denser);
     FRAMES.with_borrow_mut(|cached| {
-        let worker = match cached {
-            Some(w) if w.key == key => w,
-            _ => cached.insert(FrameWorker::new(key)),
+        // The most recently used last; a search alternates whole frames and small windows.
+        let at = match cached.iter().position(|w| w.key == key) {
+            Some(at) => at,
+            None => {
+                if cached.len() == KEPT_SIZES {
+                    cached.remove(0);
+                }
+                cached.push(FrameWorker::new(key));
+                cached.len() - 1
+            }
         };
-        worker.map(&p, fill)
+        let worker = cached.remove(at);
+        cached.push(worker);
+        cached.last_mut().expect("just pushed").map(&p, fill)
     })
 }
 
 /// One thread's layers and buffers for frames of one size and density: a 640x480 frame's
-/// scratch is tens of MB, which a fresh allocation faults in again on every call.
+/// scratch is tens of MB, which a fresh allocation faults in again on every call. A thread
+/// keeps [`KEPT_SIZES`] of them.
 struct FrameWorker {
     key: (usize, usize, usize),
     convs: [Conv; 4],
@@ -256,8 +266,11 @@ struct FrameWorker {
 }
 
 thread_local! {
-    static FRAMES: std::cell::RefCell<Option<FrameWorker>> = const { std::cell::RefCell::new(None) };
+    static FRAMES: std::cell::RefCell<Vec<FrameWorker>> = const { std::cell::RefCell::new(Vec::new()) };
 }
+
+/// Frame sizes a thread keeps buffers for.
+const KEPT_SIZES: usize = 4;
 
 impl FrameWorker {
     fn new(key: (usize, usize, usize)) -> Self {
