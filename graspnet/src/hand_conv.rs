@@ -11,6 +11,10 @@
 //! each input cell gathers from the output cells that read it, so nothing is scattered.
 
 use crate::conv_kernels::{self, Aligned, GROUP, Kernels, LANES};
+use std::ops::Range;
+
+/// Output rows per band of [`Conv::forward_relu_banded_into`].
+const BAND_ROWS: usize = 16;
 
 /// The convolution's shape: a square kernel, no padding, no groups.
 #[derive(Debug, Clone, Copy)]
@@ -90,6 +94,16 @@ impl Conv {
     pub(crate) fn split(&self, x: &[f32], phased: &mut [f32]) {
         for (r, row) in x.chunks_exact(self.width).enumerate() {
             self.split_row(r / self.height, r % self.height, row, phased);
+        }
+    }
+
+    /// Rows `rows` of every channel of the input `[c_in, height, width]` into its stride
+    /// phases.
+    pub(crate) fn split_rows(&self, x: &[f32], rows: Range<usize>, phased: &mut [f32]) {
+        for (ci, plane) in x.chunks_exact(self.height * self.width).enumerate() {
+            for y in rows.clone() {
+                self.split_row(ci, y, &plane[y * self.width..][..self.width], phased);
+            }
         }
     }
 
@@ -270,6 +284,55 @@ impl Conv {
         }
     }
 
+    /// [`Self::forward_relu_phased_into`] a band of [`BAND_ROWS`] output rows at a time, the
+    /// input rows each band reads written by `fill` (rows `from..to` into
+    /// [`Self::phased_mut`]'s layout) just before it. A band's input, its output and what it
+    /// writes into `next` then stay in a core's L2 cache; a whole frame's phased input does not
+    /// (3.7 MB for 640x480), and conv1 ran at 51 GMAC/s against conv3's 84 that way.
+    pub fn forward_relu_banded_into(
+        &self,
+        w: &Weights,
+        bias: &[f32],
+        s: &mut Scratch,
+        next: &Conv,
+        next_s: &mut Scratch,
+        mut fill: impl FnMut(Range<usize>, &mut [f32]),
+    ) {
+        assert_eq!(
+            (next.c_in, next.height, next.width),
+            (self.c_out, self.out().0, self.out().1)
+        );
+        let ((oh, ow), pw, span, taps) = (self.out(), self.phase().1, self.span(), self.taps());
+        // Phase rows below an output row that its taps read, and one more: the cells past a
+        // row's end (kept by no one) read into the next.
+        let reach = (self.kernel - 1) / self.stride + 1;
+        let mut filled = 0;
+        let mut row = vec![0f32; ow];
+        for first in (0..oh).step_by(BAND_ROWS) {
+            let rows = first..(first + BAND_ROWS).min(oh);
+            let need = ((rows.end + reach) * self.stride).min(self.height);
+            if need > filled {
+                fill(filled..need, self.phased_mut(s));
+                filled = need;
+            }
+            // The band's cells as one run, whole blocks of them, ending by the last tap row's.
+            let n = (rows.len() * pw).next_multiple_of(LANES).min(span);
+            let q0 = (first * pw).min(span - n);
+            for g in 0..self.groups() {
+                let w = &w.grouped[g * taps * GROUP..(g + 1) * taps * GROUP];
+                let out = &mut s.wide[g * GROUP * n..(g + 1) * GROUP * n];
+                (s.kernels.forward)(w, &s.starts, &s.phased[q0..], n, out);
+            }
+            for (c, &b) in bias.iter().enumerate().take(self.c_out) {
+                for i in rows.clone() {
+                    let from = &s.wide[c * n + i * pw - q0..][..ow];
+                    row.iter_mut().zip(from).for_each(|(t, v)| *t = (v + b).max(0.0));
+                    next.split_row(c, i, &row, &mut next_s.phased);
+                }
+            }
+        }
+    }
+
     /// The kernels' products over the phased input, into `s.wide`: the output at the tap rows'
     /// width, before its bias.
     fn products(&self, w: &Weights, s: &mut Scratch) {
@@ -439,6 +502,59 @@ pub struct Scratch {
 mod tests {
     use super::*;
     use burn::prelude::*;
+
+    #[test]
+    fn a_layer_in_bands_is_the_layer_whole_and_reads_only_rows_it_asked_for() {
+        // Tall enough for several bands, the last one short; a width whose rows do not fill
+        // whole blocks.
+        for (height, width) in [(75, 37), (70, 64), (9, 21)] {
+            let conv = Conv {
+                c_in: 3,
+                c_out: 8,
+                height,
+                width,
+                kernel: 5,
+                stride: 2,
+            };
+            let (oh, ow) = conv.out();
+            let next = Conv {
+                c_in: 8,
+                c_out: 8,
+                height: oh,
+                width: ow,
+                kernel: 1,
+                stride: 1,
+            };
+            let values = |len: usize, m: usize| -> Vec<f32> {
+                (0..len).map(|i| ((i * m) % 101) as f32 / 50.0 - 1.0).collect()
+            };
+            let (x, w, b) = (
+                values(conv.input_len(), 37),
+                values(conv.weight_len(), 53),
+                values(8, 13),
+            );
+            let weights = conv.weights(&w);
+            let (mut s, mut whole) = (conv.scratch(), next.scratch());
+            conv.split(&x, conv.phased_mut(&mut s));
+            conv.forward_relu_phased_into(&weights, &b, &mut s, &next, &mut whole);
+            // Rows not yet written are NaN: a band that read one would keep a NaN.
+            let (mut s, mut banded) = (conv.scratch(), next.scratch());
+            conv.phased_mut(&mut s).fill(f32::NAN);
+            let mut asked = 0;
+            conv.forward_relu_banded_into(&weights, &b, &mut s, &next, &mut banded, |rows, phased| {
+                assert_eq!(rows.start, asked, "rows in order, each once");
+                asked = rows.end;
+                conv.split_rows(&x, rows, phased);
+            });
+            assert_eq!(asked, height, "every row asked for");
+            let kept = next.phased_mut(&mut banded);
+            assert!(
+                kept.iter().all(|v| v.is_finite()),
+                "{height}x{width}: read a row before asking"
+            );
+            assert_eq!(kept, next.phased_mut(&mut whole), "{height}x{width}");
+        }
+    }
 
     #[test]
     fn the_layer_and_its_gradients_are_burns() {

@@ -13,6 +13,7 @@
 use crate::hand_conv::{Conv, Scratch, Weights};
 use crate::model::CROP;
 use rayon::prelude::*;
+use std::ops::Range;
 
 /// The four 5x5 stride-2 convolutions on a crop: 128 -> 62 -> 29 -> 13 -> 5.
 pub const CONVS: [Conv; 4] = [
@@ -212,20 +213,21 @@ pub fn map(
     width: usize,
     denser: usize,
 ) -> (usize, usize, Vec<f32>) {
-    map_of(flat, height, width, denser, |conv, phased| {
-        conv.split(frame, phased)
+    map_of(flat, height, width, denser, |conv, rows, phased| {
+        conv.split_rows(frame, rows, phased)
     })
 }
 
 /// [`map`] of an input that `fill` writes itself into conv1's phased input
-/// ([`Conv::phased_mut`]'s layout), pixel by pixel: the host's turned views of a frame, which
-/// would otherwise be written whole and then split.
+/// ([`Conv::phased_mut`]'s layout), pixel by pixel, rows `from..to` of every channel at a
+/// time: the host's turned views of a frame, which would otherwise be written whole and then
+/// split. conv1 asks for the rows as it goes ([`Conv::forward_relu_banded_into`]).
 pub fn map_of(
     flat: &[f32],
     height: usize,
     width: usize,
     denser: usize,
-    fill: impl FnOnce(&Conv, &mut [f32]),
+    fill: impl FnMut(&Conv, Range<usize>, &mut [f32]),
 ) -> (usize, usize, Vec<f32>) {
     assert!(
         denser == 1 || denser == 2,
@@ -300,12 +302,27 @@ impl FrameWorker {
         }
     }
 
-    fn map(&mut self, p: &[&[f32]; 12], fill: impl FnOnce(&Conv, &mut [f32])) -> (usize, usize, Vec<f32>) {
-        let first = &self.convs[0];
-        fill(first, first.phased_mut(&mut self.scratch[0]));
+    fn map(
+        &mut self,
+        p: &[&[f32]; 12],
+        mut fill: impl FnMut(&Conv, Range<usize>, &mut [f32]),
+    ) -> (usize, usize, Vec<f32>) {
         // Each layer's output goes straight into the next one's stride phases; only conv4's
-        // is written out, for the pool.
-        for l in 0..3 {
+        // is written out, for the pool. conv1 runs in bands as `fill` writes its input.
+        let (first, [second, ..]) = self.scratch.split_at_mut(1) else {
+            unreachable!("four layers")
+        };
+        let conv = &self.convs[0];
+        let fill = |rows, phased: &mut [f32]| fill(conv, rows, phased);
+        conv.forward_relu_banded_into(
+            &conv.weights(p[0]),
+            p[1],
+            &mut first[0],
+            &self.convs[1],
+            second,
+            fill,
+        );
+        for l in 1..3 {
             let (conv, weights) = (&self.convs[l], self.convs[l].weights(p[2 * l]));
             let (this, next) = self.scratch.split_at_mut(l + 1);
             let next_conv = &self.convs[l + 1];

@@ -1,6 +1,6 @@
 //! The whole search's maps, natively: eleven 640x480 views (turned -50..50 degrees) of the red
-//! cube's demonstration frame (on every core), and one view alone; the median of 20, in
-//! milliseconds.
+//! cube's demonstration frame (on every core), and one view alone; the median of 40 and, for
+//! a machine shared with others, the fastest; in milliseconds.
 //! The harness behind the native-inference figures in docs/benchmarks.md:
 //!
 //!     cargo run --release -p native-graspnet --example search
@@ -8,9 +8,10 @@
 use native_graspnet::{Model, View};
 use std::time::Instant;
 
-fn median(mut f: impl FnMut()) -> f64 {
+/// The median and the fastest of 40 runs.
+fn median(mut f: impl FnMut()) -> (f64, f64) {
     f();
-    let mut t: Vec<f64> = (0..20)
+    let mut t: Vec<f64> = (0..40)
         .map(|_| {
             let t = Instant::now();
             f();
@@ -18,7 +19,7 @@ fn median(mut f: impl FnMut()) -> f64 {
         })
         .collect();
     t.sort_by(f64::total_cmp);
-    t[t.len() / 2]
+    (t[t.len() / 2], t[0])
 }
 
 fn main() -> anyhow::Result<()> {
@@ -45,7 +46,8 @@ fn main() -> anyhow::Result<()> {
     let unturned = median(|| drop(model.maps(w, h, rgb, &views[5..6]).unwrap()));
     let turned = median(|| drop(model.maps(w, h, rgb, &views[6..7]).unwrap()));
     println!(
-        "11 views: {all:.1} ms; one view alone: unturned {unturned:.2} ms, turned 10 degrees {turned:.2} ms"
+        "11 views: {:.1} ms (fastest {:.1}); one view alone: unturned {:.2} ms ({:.2}), turned 10 degrees {:.2} ms ({:.2})",
+        all.0, all.1, unturned.0, unturned.1, turned.0, turned.1
     );
     Ok(())
 }

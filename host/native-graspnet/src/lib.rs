@@ -70,7 +70,8 @@ impl Model {
         let norm = (1.0 / 255.0 / PIXEL_STD, -PIXEL_MEAN / PIXEL_STD);
         let maps = views.par_iter().map(|v| {
             let (w, h) = v.size;
-            let fill = |conv: &_, phased: &mut _| views::phases_into(&frame, v, norm, conv, phased);
+            let fill =
+                |conv: &_, rows, phased: &mut _| views::phases_into(&frame, v, norm, conv, rows, phased);
             let (rows, cols, logits) = graspnet::hand_net::map_of(&self.flat, h, w, DENSER, fill);
             Map {
                 rows,

@@ -14,6 +14,7 @@
 
 use crate::View;
 use graspnet::hand_conv::Conv;
+use std::ops::Range;
 
 /// The frame, a pixel to a word: R | G << 8 | B << 16.
 pub struct Packed {
@@ -257,13 +258,20 @@ fn view_with(kernel: Kernel, frame: &Packed, view: &View, norm: (f32, f32), out:
     }
 }
 
-/// Writes `view` of `frame`, normalised, straight into the phased input of `conv`
-/// (graspnet::hand_conv::Conv::phased_mut: each stride phase of each channel its own plane),
-/// instead of writing it whole for the convolution to split.
-pub fn phases_into(frame: &Packed, view: &View, norm: (f32, f32), conv: &Conv, phased: &mut [f32]) {
+/// Writes rows `rows` of `view` of `frame`, normalised, straight into the phased input of
+/// `conv` (graspnet::hand_conv::Conv::phased_mut: each stride phase of each channel its own
+/// plane), instead of writing it whole for the convolution to split.
+pub fn phases_into(
+    frame: &Packed,
+    view: &View,
+    norm: (f32, f32),
+    conv: &Conv,
+    rows: Range<usize>,
+    phased: &mut [f32],
+) {
     let kernel = best();
-    let ((width, height), s, pw) = (view.size, conv.stride, conv.phase().1);
-    for y in 0..height {
+    let (width, s, pw) = (view.size.0, conv.stride, conv.phase().1);
+    for y in rows {
         for px in 0..s.min(width) {
             let count = (width - px).div_ceil(s);
             let row = Row::of(view, y, s, px + s * (count - 1), norm);
@@ -410,7 +418,7 @@ mod tests {
             view_into(&f, &view, (0.5, -1.0), &mut planar);
             let mut scratch = conv.scratch();
             let phased = conv.phased_mut(&mut scratch);
-            phases_into(&f, &view, (0.5, -1.0), &conv, phased);
+            phases_into(&f, &view, (0.5, -1.0), &conv, 0..size.1, phased);
             let pw = conv.phase().1;
             for c in 0..3 {
                 for y in 0..size.1 {
