@@ -184,15 +184,32 @@ mod avx512 {
         let width = _mm512_set1_epi32(f.width as i32);
         let (ra, rb) = (_mm512_mullo_epi32(ya, width), _mm512_mullo_epi32(yb, width));
         let p = f.px.as_ptr() as *const i32;
+        let (at_tl, at_tr) = (_mm512_add_epi32(ra, xa), _mm512_add_epi32(ra, xb));
+        let (at_bl, at_br) = (_mm512_add_epi32(rb, xa), _mm512_add_epi32(rb, xb));
+        // An unturned view's neighbours are runs of the frame's rows (every `step`th word
+        // from the first lane's), away from its edges: loads, not gathers.
+        let first = _mm512_set1_epi32(_mm512_cvtsi512_si32(at_tl));
+        let run = _mm512_cmpeq_epi32_mask(at_tl, _mm512_add_epi32(first, steps)) == 0xffff
+            && _mm512_cmpeq_epi32_mask(at_tr, _mm512_add_epi32(at_tl, one)) == 0xffff
+            && _mm512_cmpeq_epi32_mask(at_bl, _mm512_add_epi32(at_tl, width)) == 0xffff
+            && _mm512_cmpeq_epi32_mask(at_br, _mm512_add_epi32(at_bl, one)) == 0xffff;
         // SAFETY: the indices are mirrored cells, inside the frame: every point is within one
-        // frame of it (checked above), where one reflection brings it in.
+        // frame of it (checked above), where one reflection brings it in. A run's loads read
+        // from its first lane's word to its last lane's right neighbour, both inside.
         let [tl, tr, bl, br] = unsafe {
-            [
-                _mm512_i32gather_epi32::<4>(_mm512_add_epi32(ra, xa), p),
-                _mm512_i32gather_epi32::<4>(_mm512_add_epi32(ra, xb), p),
-                _mm512_i32gather_epi32::<4>(_mm512_add_epi32(rb, xa), p),
-                _mm512_i32gather_epi32::<4>(_mm512_add_epi32(rb, xb), p),
-            ]
+            if run && (row.step == 1 || row.step == 2) {
+                let first = _mm512_cvtsi512_si32(at_tl) as usize;
+                let top = runs(f.px.as_ptr().add(first), row.step);
+                let bottom = runs(f.px.as_ptr().add(first + f.width), row.step);
+                [top[0], top[1], bottom[0], bottom[1]]
+            } else {
+                [
+                    _mm512_i32gather_epi32::<4>(at_tl, p),
+                    _mm512_i32gather_epi32::<4>(at_tr, p),
+                    _mm512_i32gather_epi32::<4>(at_bl, p),
+                    _mm512_i32gather_epi32::<4>(at_br, p),
+                ]
+            }
         };
         let (gain, bias) = (_mm512_set1_ps(row.gain), _mm512_set1_ps(row.bias));
         for (c, o) in (0..3).zip(out) {
@@ -202,6 +219,33 @@ mod avx512 {
             let value = _mm512_add_ps(_mm512_mul_ps(lerp(top, bottom, fy), gain), bias);
             // SAFETY: BLOCK values into an output of at least BLOCK (asserted).
             unsafe { _mm512_storeu_ps(o.as_mut_ptr(), value) };
+        }
+    }
+
+    /// The words `at[step * l]` and `at[step * l + 1]` of the 16 lanes `l`, for a step of 1
+    /// or 2: two runs of a row.
+    ///
+    /// # Safety
+    /// Words up to `at[step * 15 + 1]` must be readable.
+    #[target_feature(enable = "avx512f")]
+    #[inline]
+    unsafe fn runs(at: *const u32, step: usize) -> [__m512i; 2] {
+        // SAFETY: the caller's promise; step 1 reads 17 words, step 2 reads 32.
+        unsafe {
+            if step == 1 {
+                let left = _mm512_loadu_si512(at as *const _);
+                return [left, _mm512_loadu_si512(at.add(1) as *const _)];
+            }
+            let (lo, hi) = (
+                _mm512_loadu_si512(at as *const _),
+                _mm512_loadu_si512(at.add(BLOCK) as *const _),
+            );
+            let even = _mm512_setr_epi32(0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22, 24, 26, 28, 30);
+            let odd = _mm512_add_epi32(even, _mm512_set1_epi32(1));
+            [
+                _mm512_permutex2var_epi32(lo, even, hi),
+                _mm512_permutex2var_epi32(lo, odd, hi),
+            ]
         }
     }
 
@@ -399,7 +443,12 @@ mod tests {
     #[test]
     fn views_written_into_the_phases_are_the_views_split() {
         let f = frame();
-        for (size, deg) in [((64, 40), 20.0), ((63, 41), -35.0)] {
+        for (size, deg) in [
+            ((64, 40), 20.0),
+            ((63, 41), -35.0),
+            ((64, 40), 0.0),
+            ((63, 41), 0.0),
+        ] {
             let view = View {
                 size,
                 reference: (30.0, 20.0),
