@@ -268,20 +268,10 @@ impl Conv {
         next: &Conv,
         next_s: &mut Scratch,
     ) {
-        assert_eq!(
-            (next.c_in, next.height, next.width),
-            (self.c_out, self.out().0, self.out().1)
-        );
-        let ((oh, ow), pw, span) = (self.out(), self.phase().1, self.span());
-        self.products(w, s);
-        let mut row = vec![0f32; ow];
-        for (c, &b) in bias.iter().enumerate().take(self.c_out) {
-            for i in 0..oh {
-                let from = &s.wide[c * span + i * pw..][..ow];
-                row.iter_mut().zip(from).for_each(|(t, v)| *t = (v + b).max(0.0));
-                next.split_row(c, i, &row, &mut next_s.phased);
-            }
-        }
+        self.assert_feeds(next);
+        let span = self.span();
+        self.products_at(w, s, 0, span);
+        self.relu_rows_into(&s.wide, span, 0, 0..self.out().0, bias, next, next_s);
     }
 
     /// [`Self::forward_relu_phased_into`] a band of [`BAND_ROWS`] output rows at a time, the
@@ -298,16 +288,12 @@ impl Conv {
         next_s: &mut Scratch,
         mut fill: impl FnMut(Range<usize>, &mut [f32]),
     ) {
-        assert_eq!(
-            (next.c_in, next.height, next.width),
-            (self.c_out, self.out().0, self.out().1)
-        );
-        let ((oh, ow), pw, span, taps) = (self.out(), self.phase().1, self.span(), self.taps());
+        self.assert_feeds(next);
+        let ((oh, _), pw, span) = (self.out(), self.phase().1, self.span());
         // Phase rows below an output row that its taps read, and one more: the cells past a
         // row's end (kept by no one) read into the next.
         let reach = (self.kernel - 1) / self.stride + 1;
         let mut filled = 0;
-        let mut row = vec![0f32; ow];
         for first in (0..oh).step_by(BAND_ROWS) {
             let rows = first..(first + BAND_ROWS).min(oh);
             let need = ((rows.end + reach) * self.stride).min(self.height);
@@ -318,17 +304,39 @@ impl Conv {
             // The band's cells as one run, whole blocks of them, ending by the last tap row's.
             let n = (rows.len() * pw).next_multiple_of(LANES).min(span);
             let q0 = (first * pw).min(span - n);
-            for g in 0..self.groups() {
-                let w = &w.grouped[g * taps * GROUP..(g + 1) * taps * GROUP];
-                let out = &mut s.wide[g * GROUP * n..(g + 1) * GROUP * n];
-                (s.kernels.forward)(w, &s.starts, &s.phased[q0..], n, out);
-            }
-            for (c, &b) in bias.iter().enumerate().take(self.c_out) {
-                for i in rows.clone() {
-                    let from = &s.wide[c * n + i * pw - q0..][..ow];
-                    row.iter_mut().zip(from).for_each(|(t, v)| *t = (v + b).max(0.0));
-                    next.split_row(c, i, &row, &mut next_s.phased);
-                }
+            self.products_at(w, s, q0, n);
+            self.relu_rows_into(&s.wide, n, q0, rows, bias, next, next_s);
+        }
+    }
+
+    /// `next` reads this layer's output.
+    fn assert_feeds(&self, next: &Conv) {
+        assert_eq!(
+            (next.c_in, next.height, next.width),
+            (self.c_out, self.out().0, self.out().1)
+        );
+    }
+
+    /// Output rows `rows` from `wide` (the products of the `n` cells from cell `q0` on, each
+    /// channel `n` apart), with their bias and a ReLU, into `next`'s stride phases.
+    #[allow(clippy::too_many_arguments)]
+    fn relu_rows_into(
+        &self,
+        wide: &[f32],
+        n: usize,
+        q0: usize,
+        rows: Range<usize>,
+        bias: &[f32],
+        next: &Conv,
+        next_s: &mut Scratch,
+    ) {
+        let (ow, pw) = (self.out().1, self.phase().1);
+        let mut row = vec![0f32; ow];
+        for (c, &b) in bias.iter().enumerate().take(self.c_out) {
+            for i in rows.clone() {
+                let from = &wide[c * n + i * pw - q0..][..ow];
+                row.iter_mut().zip(from).for_each(|(t, v)| *t = (v + b).max(0.0));
+                next.split_row(c, i, &row, &mut next_s.phased);
             }
         }
     }
@@ -336,11 +344,17 @@ impl Conv {
     /// The kernels' products over the phased input, into `s.wide`: the output at the tap rows'
     /// width, before its bias.
     fn products(&self, w: &Weights, s: &mut Scratch) {
-        let (span, taps) = (self.span(), self.taps());
+        self.products_at(w, s, 0, self.span());
+    }
+
+    /// [`Self::products`] of the `n` cells from cell `q0` on (whole blocks), into `s.wide`
+    /// with each channel `n` apart.
+    fn products_at(&self, w: &Weights, s: &mut Scratch, q0: usize, n: usize) {
+        let taps = self.taps();
         for g in 0..self.groups() {
             let w = &w.grouped[g * taps * GROUP..(g + 1) * taps * GROUP];
-            let out = &mut s.wide[g * GROUP * span..(g + 1) * GROUP * span];
-            (s.kernels.forward)(w, &s.starts, &s.phased, span, out);
+            let out = &mut s.wide[g * GROUP * n..(g + 1) * GROUP * n];
+            (s.kernels.forward)(w, &s.starts, &s.phased[q0..], n, out);
         }
     }
 
