@@ -11,6 +11,12 @@
 //! which a turned whole frame's corners always are: 1.9 ms a view. Here a pixel is one 32-bit
 //! word (R, G, B, 0), so one gather fetches all three channels of a neighbour, and mirroring
 //! is two masked subtractions; every lane stays on the vector path.
+//!
+//! What a sample costs here is arithmetic more than its gathers: an unturned view, read with
+//! plain loads, took 70% of a turned one's time. So a point's four bilinear weights are
+//! worked out once, with the normalisation's gain in them, and each channel is four fused
+//! multiply-adds from the bias; cells whose neighbours are all inside the frame skip the
+//! mirroring; and a row is one call, not one a block. That halved a turned view's sampling.
 
 use crate::View;
 use graspnet::hand_conv::Conv;
@@ -32,35 +38,41 @@ impl Packed {
         Self { width, height, px }
     }
 
-    /// One point, bilinearly, as the vector path computes it (same operations, same order).
-    fn sample(&self, u: f32, v: f32) -> [f32; 3] {
+    /// One point, bilinearly and normalised (`x * gain + bias` for a byte x), as the vector
+    /// path computes it: the same operations in the same order, fused where it fuses them.
+    fn sample(&self, (u, v): (f32, f32), (gain, bias): (f32, f32)) -> [f32; 3] {
         let (x0, y0) = (u.floor(), v.floor());
-        let (fx, fy) = (u - x0, v - y0);
+        let weights = weights(u - x0, v - y0, gain);
         let (x0, y0) = (x0 as i64, y0 as i64);
         let (w, h) = (self.width, self.height);
         let xs = [reflect(x0, w), reflect(x0 + 1, w)];
         let ys = [reflect(y0, h), reflect(y0 + 1, h)];
         let at = |x: usize, y: usize| unpack(self.px[y * w + x]);
-        let (tl, tr, bl, br) = (
+        let corners = [
             at(xs[0], ys[0]),
             at(xs[1], ys[0]),
             at(xs[0], ys[1]),
             at(xs[1], ys[1]),
-        );
-        std::array::from_fn(|c| {
-            let top = lerp(tl[c], tr[c], fx);
-            let bottom = lerp(bl[c], br[c], fx);
-            lerp(top, bottom, fy)
-        })
+        ];
+        std::array::from_fn(|c| (0..4).fold(bias, |sum, k| corners[k][c].mul_add(weights[k], sum)))
     }
+}
+
+/// The bilinear weights of a point `fx, fy` past its cell's corner, scaled by `gain`: top-left,
+/// top-right, bottom-left, bottom-right. Once a point, for all three channels.
+fn weights(fx: f32, fy: f32, gain: f32) -> [f32; 4] {
+    let lower = fy * gain;
+    let upper = gain - lower;
+    [
+        (-upper).mul_add(fx, upper),
+        upper * fx,
+        (-lower).mul_add(fx, lower),
+        lower * fx,
+    ]
 }
 
 fn unpack(p: u32) -> [f32; 3] {
     [(p & 0xff) as f32, (p >> 8 & 0xff) as f32, (p >> 16 & 0xff) as f32]
-}
-
-fn lerp(a: f32, b: f32, f: f32) -> f32 {
-    a + (b - a) * f
 }
 
 /// Mirror index into [0, n): ... 2 1 0 | 0 1 2 ... n-1 | n-1 n-2 ...
@@ -75,14 +87,15 @@ const BLOCK: usize = 16;
 /// One row of a view: where its pixels fall in the frame, and the normalisation.
 #[derive(Clone, Copy)]
 struct Row {
-    /// The view's turn, sine and cosine.
+    /// Pixel x of the row falls on frame point `(c * x + u, v - s * x)`: the view's turn's
+    /// cosine and sine, and where its pixel 0 falls.
     s: f32,
     c: f32,
-    at: (f32, f32),
-    reference_u: f32,
-    /// The row's y less the reference's.
-    dy: f32,
-    /// Pixels `x, x + step, ...` of the row: every pixel (1) or one stride phase's (2).
+    u: f32,
+    v: f32,
+    /// Pixels `first, first + step, ...` of the row: every pixel (step 1) or one stride
+    /// phase's (2).
+    first: usize,
     step: usize,
     /// The row's last pixel: points past it repeat it.
     last: usize,
@@ -91,26 +104,42 @@ struct Row {
 }
 
 impl Row {
-    /// The frame point under view pixel (x, dy + reference).
-    fn point(&self, x: usize) -> (f32, f32) {
-        let dx = x.min(self.last) as f32 - self.reference_u;
-        let (cu, cv) = self.at;
-        (
-            cu + self.c * dx + self.s * self.dy,
-            cv - self.s * dx + self.c * self.dy,
-        )
+    fn of(
+        view: &View,
+        y: usize,
+        (first, step): (usize, usize),
+        last: usize,
+        (gain, bias): (f32, f32),
+    ) -> Self {
+        let (s, c) = view.deg.to_radians().sin_cos();
+        let (dx, dy) = (-view.reference.0, y as f32 - view.reference.1);
+        Row {
+            s,
+            c,
+            u: view.at.0 + c * dx + s * dy,
+            v: view.at.1 - s * dx + c * dy,
+            first,
+            step,
+            last,
+            gain,
+            bias,
+        }
+    }
+
+    /// The frame point under the row's `l`th pixel, as the vector path computes it.
+    fn point(&self, l: usize) -> (f32, f32) {
+        let x = (self.first + self.step * l).min(self.last) as f32;
+        (self.c.mul_add(x, self.u), (-self.s).mul_add(x, self.v))
     }
 }
 
-/// The samples of a row's pixels `x, x + step, ...` (BLOCK of them), normalised: channel `c`
-/// of the `l`th into `out[c][l]`.
-type Kernel = fn(&Packed, &Row, usize, [&mut [f32]; 3]);
+/// The samples of a row's pixels, normalised: channel `c` of the `l`th into `out[c][l]`, as
+/// many as `out`'s slices are long.
+type Kernel = fn(&Packed, &Row, [&mut [f32]; 3]);
 
-fn plain(f: &Packed, row: &Row, x: usize, out: [&mut [f32]; 3]) {
-    let [r, g, b] = out;
-    for l in 0..BLOCK {
-        let (u, v) = row.point(x + row.step * l);
-        let p = f.sample(u, v).map(|p| p * row.gain + row.bias);
+fn plain(f: &Packed, row: &Row, [r, g, b]: [&mut [f32]; 3]) {
+    for l in 0..r.len() {
+        let p = f.sample(row.point(l), (row.gain, row.bias));
         (r[l], g[l], b[l]) = (p[0], p[1], p[2]);
     }
 }
@@ -140,85 +169,236 @@ mod avx512 {
         _mm512_mask_sub_epi32(i, above, _mm512_set1_epi32(2 * n as i32 - 1), i)
     }
 
-    #[target_feature(enable = "avx512f")]
-    #[inline]
-    fn lerp(a: __m512, b: __m512, t: __m512) -> __m512 {
-        _mm512_add_ps(a, _mm512_mul_ps(_mm512_sub_ps(b, a), t))
-    }
-
-    /// Byte `c` of each word, as a float.
-    #[target_feature(enable = "avx512f")]
+    /// Byte `c` of each word, as a float (the fourth byte is 0).
+    #[target_feature(enable = "avx512f,avx512bw")]
     #[inline]
     fn channel(p: __m512i, c: u32) -> __m512 {
-        let shifted = _mm512_srlv_epi32(p, _mm512_set1_epi32(8 * c as i32));
-        _mm512_cvtepi32_ps(_mm512_and_si512(shifted, _mm512_set1_epi32(0xff)))
+        let byte = _mm512_set1_epi32(0xff);
+        _mm512_cvtepi32_ps(match c {
+            0 => _mm512_and_si512(p, byte),
+            // The second byte of each word to its first, zeros above: one shuffle (its
+            // indices count within 16-byte lanes).
+            1 => {
+                let [a, b, c, d] = [0x8080_8001u32, 0x8080_8005, 0x8080_8009, 0x8080_800d];
+                _mm512_shuffle_epi8(p, _mm512_setr4_epi32(a as i32, b as i32, c as i32, d as i32))
+            }
+            _ => _mm512_srli_epi32::<16>(p),
+        })
+    }
+
+    /// Where 16 frame points fall: their cells' top-left corners and the fractions past them.
+    struct Cells {
+        u0: __m512,
+        v0: __m512,
+        x0: __m512i,
+        y0: __m512i,
+        fx: __m512,
+        fy: __m512,
     }
 
     #[target_feature(enable = "avx512f")]
-    fn gathered(f: &Packed, row: &Row, x: usize, out: [&mut [f32]; 3]) {
-        // Row::point, sixteen at a time, in its order of operations.
-        let iota = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
-        let steps = _mm512_mullo_epi32(iota, _mm512_set1_epi32(row.step as i32));
-        let lanes = _mm512_add_epi32(_mm512_set1_epi32(x as i32), steps);
-        let xs = _mm512_min_epi32(lanes, _mm512_set1_epi32(row.last as i32));
-        let dx = _mm512_sub_ps(_mm512_cvtepi32_ps(xs), _mm512_set1_ps(row.reference_u));
-        let (s, c) = (_mm512_set1_ps(row.s), _mm512_set1_ps(row.c));
-        let (sdy, cdy) = (_mm512_set1_ps(row.s * row.dy), _mm512_set1_ps(row.c * row.dy));
-        let u = _mm512_add_ps(_mm512_add_ps(_mm512_set1_ps(row.at.0), _mm512_mul_ps(c, dx)), sdy);
-        let v = _mm512_add_ps(_mm512_sub_ps(_mm512_set1_ps(row.at.1), _mm512_mul_ps(s, dx)), cdy);
+    #[inline]
+    fn cells(u: __m512, v: __m512) -> Cells {
         const DOWN: i32 = _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC;
         let (u0, v0) = (_mm512_roundscale_ps::<DOWN>(u), _mm512_roundscale_ps::<DOWN>(v));
-        if within(u0, f.width as f32) & within(v0, f.height as f32) != 0xffff
-            || f.px.len() > i32::MAX as usize
-        {
-            return super::plain(f, row, x, out);
+        Cells {
+            u0,
+            v0,
+            x0: _mm512_cvttps_epi32(u0),
+            y0: _mm512_cvttps_epi32(v0),
+            fx: _mm512_sub_ps(u, u0),
+            fy: _mm512_sub_ps(v, v0),
         }
-        let (fx, fy) = (_mm512_sub_ps(u, u0), _mm512_sub_ps(v, v0));
-        let (x0, y0) = (_mm512_cvttps_epi32(u0), _mm512_cvttps_epi32(v0));
+    }
+
+    /// Whether every cell and its right and lower neighbours are inside the frame, where
+    /// mirroring leaves them as they are.
+    #[target_feature(enable = "avx512f")]
+    #[inline]
+    fn inside(f: &Packed, at: &Cells) -> bool {
+        let (w, h) = (f.width as i32 - 2, f.height as i32 - 2);
+        _mm512_cmple_epu32_mask(at.x0, _mm512_set1_epi32(w))
+            & _mm512_cmple_epu32_mask(at.y0, _mm512_set1_epi32(h))
+            == 0xffff
+    }
+
+    /// The samples of 16 frame points, normalised, by whichever way fetches their
+    /// neighbours: `neighbours` where the cells are `inside`, mirrored gathers where they are
+    /// within one frame of it, one point at a time beyond.
+    #[target_feature(enable = "avx512f,avx512bw")]
+    #[inline]
+    fn samples(f: &Packed, u: __m512, v: __m512, norm: (f32, f32), fetch: Fetch) -> [__m512; 3] {
+        let at = cells(u, v);
+        if inside(f, &at) {
+            return mix(fetch.of(f, &at), &at, norm);
+        }
+        let near = within(at.u0, f.width as f32) & within(at.v0, f.height as f32) == 0xffff;
+        if near && f.px.len() <= i32::MAX as usize {
+            return mix(mirrored(f, &at), &at, norm);
+        }
+        one_by_one(f, u, v, norm)
+    }
+
+    /// How a block's neighbours are fetched where they are inside the frame.
+    #[derive(Clone, Copy)]
+    enum Fetch {
+        Gathers,
+        /// Every `step`th word of two frame rows from the first lane's (an unturned row).
+        Runs(__m512i, usize),
+    }
+
+    impl Fetch {
+        #[target_feature(enable = "avx512f,avx512bw")]
+        #[inline]
+        fn of(self, f: &Packed, at: &Cells) -> [__m512i; 4] {
+            match self {
+                Fetch::Gathers => gathers(f, at),
+                Fetch::Runs(steps, step) => row_runs(f, at, steps, step),
+            }
+        }
+    }
+
+    /// The four neighbours (top-left, top-right, bottom-left, bottom-right) of cells inside
+    /// the frame, by gathers: one index, four bases.
+    #[target_feature(enable = "avx512f")]
+    #[inline]
+    fn gathers(f: &Packed, at: &Cells) -> [__m512i; 4] {
+        assert!(inside(f, at) && f.px.len() < 1 << 24, "cells inside the frame");
+        // Exact in floats: whole numbers below 2^24.
+        let width = _mm512_set1_ps(f.width as f32);
+        let i = _mm512_cvttps_epi32(_mm512_fmadd_ps(at.v0, width, at.u0));
+        let p = f.px.as_ptr() as *const i32;
+        // SAFETY: cells and their right and lower neighbours inside the frame (asserted).
+        unsafe {
+            [
+                _mm512_i32gather_epi32::<4>(i, p),
+                _mm512_i32gather_epi32::<4>(i, p.add(1)),
+                _mm512_i32gather_epi32::<4>(i, p.add(f.width)),
+                _mm512_i32gather_epi32::<4>(i, p.add(f.width + 1)),
+            ]
+        }
+    }
+
+    /// The four neighbours of cells within one frame of it, mirrored in.
+    #[target_feature(enable = "avx512f")]
+    #[inline]
+    fn mirrored(f: &Packed, at: &Cells) -> [__m512i; 4] {
         let one = _mm512_set1_epi32(1);
-        let (xa, xb) = (reflect(x0, f.width), reflect(_mm512_add_epi32(x0, one), f.width));
+        let (xa, xb) = (
+            reflect(at.x0, f.width),
+            reflect(_mm512_add_epi32(at.x0, one), f.width),
+        );
         let (ya, yb) = (
-            reflect(y0, f.height),
-            reflect(_mm512_add_epi32(y0, one), f.height),
+            reflect(at.y0, f.height),
+            reflect(_mm512_add_epi32(at.y0, one), f.height),
         );
         let width = _mm512_set1_epi32(f.width as i32);
         let (ra, rb) = (_mm512_mullo_epi32(ya, width), _mm512_mullo_epi32(yb, width));
         let p = f.px.as_ptr() as *const i32;
-        let (at_tl, at_tr) = (_mm512_add_epi32(ra, xa), _mm512_add_epi32(ra, xb));
-        let (at_bl, at_br) = (_mm512_add_epi32(rb, xa), _mm512_add_epi32(rb, xb));
-        // An unturned view's neighbours are runs of the frame's rows (every `step`th word
-        // from the first lane's), away from its edges: loads, not gathers.
-        let first = _mm512_set1_epi32(_mm512_cvtsi512_si32(at_tl));
-        let run = _mm512_cmpeq_epi32_mask(at_tl, _mm512_add_epi32(first, steps)) == 0xffff
-            && _mm512_cmpeq_epi32_mask(at_tr, _mm512_add_epi32(at_tl, one)) == 0xffff
-            && _mm512_cmpeq_epi32_mask(at_bl, _mm512_add_epi32(at_tl, width)) == 0xffff
-            && _mm512_cmpeq_epi32_mask(at_br, _mm512_add_epi32(at_bl, one)) == 0xffff;
-        // SAFETY: the indices are mirrored cells, inside the frame: every point is within one
-        // frame of it (checked above), where one reflection brings it in. A run's loads read
-        // from its first lane's word to its last lane's right neighbour, both inside.
-        let [tl, tr, bl, br] = unsafe {
-            if run && (row.step == 1 || row.step == 2) {
-                let first = _mm512_cvtsi512_si32(at_tl) as usize;
-                let top = runs(f.px.as_ptr().add(first), row.step);
-                let bottom = runs(f.px.as_ptr().add(first + f.width), row.step);
-                [top[0], top[1], bottom[0], bottom[1]]
-            } else {
-                [
-                    _mm512_i32gather_epi32::<4>(at_tl, p),
-                    _mm512_i32gather_epi32::<4>(at_tr, p),
-                    _mm512_i32gather_epi32::<4>(at_bl, p),
-                    _mm512_i32gather_epi32::<4>(at_br, p),
-                ]
+        // SAFETY: mirrored cells, inside the frame: every point is within one frame of it
+        // (the caller's check), where one reflection brings it in.
+        unsafe {
+            [
+                _mm512_i32gather_epi32::<4>(_mm512_add_epi32(ra, xa), p),
+                _mm512_i32gather_epi32::<4>(_mm512_add_epi32(ra, xb), p),
+                _mm512_i32gather_epi32::<4>(_mm512_add_epi32(rb, xa), p),
+                _mm512_i32gather_epi32::<4>(_mm512_add_epi32(rb, xb), p),
+            ]
+        }
+    }
+
+    /// The bilinear mix of the neighbours' channels, normalised: super::Packed::sample.
+    #[target_feature(enable = "avx512f,avx512bw")]
+    #[inline]
+    fn mix(n: [__m512i; 4], at: &Cells, (gain, bias): (f32, f32)) -> [__m512; 3] {
+        let gain = _mm512_set1_ps(gain);
+        let lower = _mm512_mul_ps(at.fy, gain);
+        let upper = _mm512_sub_ps(gain, lower);
+        let weights = [
+            _mm512_fnmadd_ps(upper, at.fx, upper),
+            _mm512_mul_ps(upper, at.fx),
+            _mm512_fnmadd_ps(lower, at.fx, lower),
+            _mm512_mul_ps(lower, at.fx),
+        ];
+        let mut out = [_mm512_set1_ps(bias); 3];
+        for (c, sum) in (0..3).zip(&mut out) {
+            for (p, w) in n.iter().zip(&weights) {
+                *sum = _mm512_fmadd_ps(channel(*p, c), *w, *sum);
             }
+        }
+        out
+    }
+
+    /// Points farther out than one frame, one at a time (Packed::sample).
+    #[target_feature(enable = "avx512f")]
+    fn one_by_one(f: &Packed, u: __m512, v: __m512, norm: (f32, f32)) -> [__m512; 3] {
+        let (mut us, mut vs) = ([0f32; BLOCK], [0f32; BLOCK]);
+        // SAFETY: BLOCK floats into arrays of BLOCK.
+        unsafe {
+            _mm512_storeu_ps(us.as_mut_ptr(), u);
+            _mm512_storeu_ps(vs.as_mut_ptr(), v);
+        }
+        let mut out = [[0f32; BLOCK]; 3];
+        for l in 0..BLOCK {
+            let p = f.sample((us[l], vs[l]), norm);
+            for c in 0..3 {
+                out[c][l] = p[c];
+            }
+        }
+        // SAFETY: BLOCK floats from arrays of BLOCK.
+        unsafe { [0, 1, 2].map(|c| _mm512_loadu_ps(out[c].as_ptr())) }
+    }
+
+    #[target_feature(enable = "avx512f,avx512bw")]
+    fn gathered(f: &Packed, row: &Row, mut out: [&mut [f32]; 3]) {
+        let n = out[0].len();
+        assert!(out.iter().all(|o| o.len() == n), "three channels of a row");
+        // Row::point, sixteen at a time.
+        let iota = _mm512_setr_ps(
+            0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0, 11.0, 12.0, 13.0, 14.0, 15.0,
+        );
+        let steps = _mm512_mul_ps(iota, _mm512_set1_ps(row.step as f32));
+        let last = _mm512_set1_ps(row.last as f32);
+        let (c, s) = (_mm512_set1_ps(row.c), _mm512_set1_ps(row.s));
+        let (u0, v0) = (_mm512_set1_ps(row.u), _mm512_set1_ps(row.v));
+        let fetch = match row.s == 0.0 && (row.step == 1 || row.step == 2) {
+            true => Fetch::Runs(_mm512_cvttps_epi32(steps), row.step),
+            false => Fetch::Gathers,
         };
-        let (gain, bias) = (_mm512_set1_ps(row.gain), _mm512_set1_ps(row.bias));
-        for (c, o) in (0..3).zip(out) {
-            assert!(o.len() >= BLOCK, "an output block");
-            let top = lerp(channel(tl, c), channel(tr, c), fx);
-            let bottom = lerp(channel(bl, c), channel(br, c), fx);
-            let value = _mm512_add_ps(_mm512_mul_ps(lerp(top, bottom, fy), gain), bias);
-            // SAFETY: BLOCK values into an output of at least BLOCK (asserted).
-            unsafe { _mm512_storeu_ps(o.as_mut_ptr(), value) };
+        for j in (0..n).step_by(BLOCK) {
+            // Whole numbers below 2^24, exact as floats.
+            let first = _mm512_set1_ps((row.first + row.step * j) as f32);
+            let xs = _mm512_min_ps(_mm512_add_ps(first, steps), last);
+            let (u, v) = (_mm512_fmadd_ps(c, xs, u0), _mm512_fnmadd_ps(s, xs, v0));
+            let values = samples(f, u, v, (row.gain, row.bias), fetch);
+            let lanes = (n - j).min(BLOCK);
+            let mask = (u32::MAX >> (32 - lanes)) as u16;
+            for (value, o) in values.into_iter().zip(&mut out) {
+                // SAFETY: `j < n`, and the mask writes lanes up to the row's end only.
+                unsafe { _mm512_mask_storeu_ps(o.as_mut_ptr().add(j), mask, value) };
+            }
+        }
+    }
+
+    /// An unturned row's neighbours: where every lane's cell is every `step`th word from the
+    /// first lane's on one frame row, two or four loads instead of four gathers.
+    #[target_feature(enable = "avx512f")]
+    #[inline]
+    fn row_runs(f: &Packed, at: &Cells, steps: __m512i, step: usize) -> [__m512i; 4] {
+        let first = (_mm512_cvtsi512_si32(at.x0), _mm512_cvtsi512_si32(at.y0));
+        let run = _mm512_cmpeq_epi32_mask(at.x0, _mm512_add_epi32(_mm512_set1_epi32(first.0), steps))
+            & _mm512_cmpeq_epi32_mask(at.y0, _mm512_set1_epi32(first.1))
+            == 0xffff;
+        if !(run && inside(f, at)) {
+            return gathers(f, at);
+        }
+        let start = first.1 as usize * f.width + first.0 as usize;
+        // SAFETY: the run's loads read from its first lane's cell to its last lane's right
+        // neighbour, on that row and the next, all inside the frame (checked).
+        unsafe {
+            let top = runs(f.px.as_ptr().add(start), step);
+            let bottom = runs(f.px.as_ptr().add(start + f.width), step);
+            [top[0], top[1], bottom[0], bottom[1]]
         }
     }
 
@@ -249,15 +429,15 @@ mod avx512 {
         }
     }
 
-    pub fn kernel(f: &Packed, row: &Row, x: usize, out: [&mut [f32]; 3]) {
-        // SAFETY: `best` hands this out only where the CPU has AVX-512.
-        unsafe { gathered(f, row, x, out) }
+    pub fn kernel(f: &Packed, row: &Row, out: [&mut [f32]; 3]) {
+        // SAFETY: `best` hands this out only where the CPU has AVX-512 (F and BW).
+        unsafe { gathered(f, row, out) }
     }
 }
 
 fn best() -> Kernel {
     #[cfg(target_arch = "x86_64")]
-    if std::is_x86_feature_detected!("avx512f") {
+    if std::is_x86_feature_detected!("avx512f") && std::is_x86_feature_detected!("avx512bw") {
         return avx512::kernel;
     }
     plain
@@ -287,18 +467,9 @@ fn view_with(kernel: Kernel, frame: &Packed, view: &View, norm: (f32, f32), out:
     let (r, rest) = out.split_at_mut(n);
     let (g, b) = rest.split_at_mut(n);
     for y in 0..height {
-        let row = Row::of(view, y, 1, width - 1, norm);
-        let start = y * width;
-        for x in (0..width).step_by(BLOCK) {
-            let at = start + x..(start + x + BLOCK).min(start + width);
-            segment(
-                kernel,
-                frame,
-                &row,
-                x,
-                [&mut r[at.clone()], &mut g[at.clone()], &mut b[at]],
-            );
-        }
+        let row = Row::of(view, y, (0, 1), width - 1, norm);
+        let at = y * width..(y + 1) * width;
+        kernel(frame, &row, [&mut r[at.clone()], &mut g[at.clone()], &mut b[at]]);
     }
 }
 
@@ -318,55 +489,13 @@ pub fn phases_into(
     for y in rows {
         for px in 0..s.min(width) {
             let count = (width - px).div_ceil(s);
-            let row = Row::of(view, y, s, px + s * (count - 1), norm);
+            let row = Row::of(view, y, (px, s), px + s * (count - 1), norm);
             let starts = [0, 1, 2].map(|c| conv.phase_of(c, y % s, px) + (y / s) * pw);
             let (first, rest) = phased.split_at_mut(starts[1]);
             let (second, third) = rest.split_at_mut(starts[2] - starts[1]);
             let channels = [&mut first[starts[0]..], second, third];
-            let [r, g, b] = channels.map(|c| &mut c[..count]);
-            for j in (0..count).step_by(BLOCK) {
-                let at = j..(j + BLOCK).min(count);
-                segment(
-                    kernel,
-                    frame,
-                    &row,
-                    px + s * j,
-                    [&mut r[at.clone()], &mut g[at.clone()], &mut b[at]],
-                );
-            }
+            kernel(frame, &row, channels.map(|c| &mut c[..count]));
         }
-    }
-}
-
-impl Row {
-    fn of(view: &View, y: usize, step: usize, last: usize, (gain, bias): (f32, f32)) -> Self {
-        let (s, c) = view.deg.to_radians().sin_cos();
-        Row {
-            s,
-            c,
-            at: view.at,
-            reference_u: view.reference.0,
-            dy: y as f32 - view.reference.1,
-            step,
-            last,
-            gain,
-            bias,
-        }
-    }
-}
-
-/// One block of a row into `out` (three channels' runs of up to BLOCK cells); a short one
-/// through a whole block on the stack.
-fn segment(kernel: Kernel, frame: &Packed, row: &Row, x: usize, out: [&mut [f32]; 3]) {
-    let lanes = out[0].len();
-    if lanes == BLOCK {
-        return kernel(frame, row, x, out);
-    }
-    let mut tail = [[0f32; BLOCK]; 3];
-    let [tr, tg, tb] = &mut tail;
-    kernel(frame, row, x, [tr, tg, tb]);
-    for (o, t) in out.into_iter().zip(&tail) {
-        o.copy_from_slice(&t[..lanes]);
     }
 }
 
@@ -413,21 +542,26 @@ mod tests {
         let norm = (1.0 / 255.0 / 0.25, -2.0);
         for view in views {
             let n = 3 * view.size.0 * view.size.1;
-            let want: Vec<f32> = {
-                let (w, h) = view.size;
-                let (s, c) = view.deg.to_radians().sin_cos();
-                let mut out = vec![0f32; n];
-                for y in 0..h {
-                    for x in 0..w {
-                        let (dx, dy) = (x as f32 - view.reference.0, y as f32 - view.reference.1);
-                        let p = f.sample(view.at.0 + c * dx + s * dy, view.at.1 - s * dx + c * dy);
-                        for ch in 0..3 {
-                            out[ch * w * h + y * w + x] = p[ch] * norm.0 + norm.1;
-                        }
+            let (w, h) = view.size;
+            let mut want = vec![0f32; n];
+            for y in 0..h {
+                let row = Row::of(&view, y, (0, 1), w - 1, norm);
+                for x in 0..w {
+                    let p = f.sample(row.point(x), norm);
+                    for ch in 0..3 {
+                        want[ch * w * h + y * w + x] = p[ch];
                     }
                 }
-                out
-            };
+            }
+            // And the point-at-a-time samples are the view's bilinear samples, to f32's
+            // rounding of where the points fall.
+            let exact = bilinear_f64(&f, &view, norm);
+            let far = want
+                .iter()
+                .zip(&exact)
+                .map(|(a, b)| (*a as f64 - b).abs())
+                .fold(0.0, f64::max);
+            assert!(far < 1e-3, "{view:?}: {far} from the exact samples");
             for kernel in runnable() {
                 let mut got = vec![0f32; n];
                 view_with(kernel, &f, &view, norm, &mut got);
@@ -438,6 +572,40 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// The view as its definition says, in f64: pixel (x, y) at `at + R(deg) ((x, y) -
+    /// reference)`, bilinear, the frame mirrored outside, normalised.
+    fn bilinear_f64(f: &Packed, view: &View, (gain, bias): (f32, f32)) -> Vec<f64> {
+        let (w, h) = view.size;
+        let (s, c) = (view.deg as f64).to_radians().sin_cos();
+        let mut out = vec![0f64; 3 * w * h];
+        for y in 0..h {
+            for x in 0..w {
+                let dx = x as f64 - view.reference.0 as f64;
+                let dy = y as f64 - view.reference.1 as f64;
+                let u = view.at.0 as f64 + c * dx + s * dy;
+                let v = view.at.1 as f64 - s * dx + c * dy;
+                let (x0, y0) = (u.floor(), v.floor());
+                let (fx, fy) = (u - x0, v - y0);
+                let px = |i: f64, j: f64| {
+                    let (i, j) = (reflect(i as i64, f.width), reflect(j as i64, f.height));
+                    unpack(f.px[j * f.width + i]).map(f64::from)
+                };
+                let corners = [
+                    px(x0, y0),
+                    px(x0 + 1.0, y0),
+                    px(x0, y0 + 1.0),
+                    px(x0 + 1.0, y0 + 1.0),
+                ];
+                let weights = [(1.0 - fx) * (1.0 - fy), fx * (1.0 - fy), (1.0 - fx) * fy, fx * fy];
+                for ch in 0..3 {
+                    let value: f64 = (0..4).map(|k| corners[k][ch] * weights[k]).sum();
+                    out[ch * w * h + y * w + x] = value * gain as f64 + bias as f64;
+                }
+            }
+        }
+        out
     }
 
     #[test]
