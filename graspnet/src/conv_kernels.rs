@@ -150,10 +150,30 @@ const TAPS: usize = 3;
 /// A loop over taps: (weights or output gradient, tap starts, input, span, output).
 pub type Loop = fn(&[f32], &[usize], &[f32], usize, &mut [f32]);
 
-/// The two loops compiled for one instruction set.
+/// A layer's output row into the next layer's two column phases (stride 2): (the row, its
+/// bias, the even cells' phase, the odd cells').
+pub type ReluSplit = fn(&[f32], f32, &mut [f32], &mut [f32]);
+
+/// The loops compiled for one instruction set.
 pub struct Kernels {
     pub forward: Loop,
     pub weight_gradient: Loop,
+    pub relu_split: ReluSplit,
+}
+
+/// Each cell of `row` plus `bias`, floored at 0, the even cells into `even` and the odd into
+/// `odd`. Plain loops, for the compiler to vectorise for each instruction set: between two
+/// layers of the search this pass was a tenth of its time at SSE2's four lanes.
+#[inline(always)]
+fn relu_split(row: &[f32], bias: f32, even: &mut [f32], odd: &mut [f32]) {
+    let pairs = row.len() / 2;
+    let halves = even[..pairs].iter_mut().zip(&mut odd[..pairs]);
+    for ((e, o), pair) in halves.zip(row.chunks_exact(2)) {
+        (*e, *o) = ((pair[0] + bias).max(0.0), (pair[1] + bias).max(0.0));
+    }
+    if row.len() % 2 == 1 {
+        even[pairs] = (row[row.len() - 1] + bias).max(0.0);
+    }
 }
 
 macro_rules! compiled_for {
@@ -168,10 +188,15 @@ macro_rules! compiled_for {
             fn weight_gradient(dy: &[f32], s: &[usize], x: &[f32], span: usize, dw: &mut [f32]) {
                 super::weight_gradient::<crate::lanes::x86::$lanes>(dy, s, x, span, dw)
             }
+            #[target_feature(enable = $features)]
+            fn relu_split(row: &[f32], bias: f32, even: &mut [f32], odd: &mut [f32]) {
+                super::relu_split(row, bias, even, odd)
+            }
             // SAFETY (each): only called once `best` has seen the features on this CPU.
             pub const KERNELS: super::Kernels = super::Kernels {
                 forward: |w, s, x, span, out| unsafe { forward(w, s, x, span, out) },
                 weight_gradient: |dy, s, x, span, dw| unsafe { weight_gradient(dy, s, x, span, dw) },
+                relu_split: |row, bias, even, odd| unsafe { relu_split(row, bias, even, odd) },
             };
         }
     };
@@ -183,6 +208,7 @@ compiled_for!(avx2, Avx2, "avx2,fma");
 const PLAIN: Kernels = Kernels {
     forward: forward::<Plain>,
     weight_gradient: weight_gradient::<Plain>,
+    relu_split,
 };
 
 /// The kernels for the best instruction set this CPU has.
@@ -216,4 +242,25 @@ pub fn runnable() -> Vec<(&'static str, &'static Kernels)> {
         }
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_set_splits_a_row_with_its_bias_and_relu_as_the_plain_loop() {
+        for len in [1usize, 2, 31, 32, 33, 318] {
+            let row: Vec<f32> = (0..len).map(|i| ((i * 37) % 23) as f32 - 11.5).collect();
+            let want: Vec<f32> = row.iter().map(|v| (v + 0.25f32).max(0.0)).collect();
+            for (set, kernels) in runnable() {
+                let (mut even, mut odd) = (vec![f32::NAN; len.div_ceil(2)], vec![f32::NAN; len / 2]);
+                (kernels.relu_split)(&row, 0.25, &mut even, &mut odd);
+                for (i, w) in want.iter().enumerate() {
+                    let got = if i % 2 == 0 { even[i / 2] } else { odd[i / 2] };
+                    assert_eq!(got.to_bits(), w.to_bits(), "{set}, {len} cells: cell {i}");
+                }
+            }
+        }
+    }
 }

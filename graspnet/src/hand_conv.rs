@@ -107,6 +107,23 @@ impl Conv {
         }
     }
 
+    /// Row `y` of input channel `ci` in its two column phases, for a stride of 2: the even
+    /// cells' run, then the odd cells'.
+    fn column_phases<'a>(
+        &self,
+        ci: usize,
+        y: usize,
+        phased: &'a mut [f32],
+    ) -> (&'a mut [f32], &'a mut [f32]) {
+        assert_eq!(self.stride, 2, "column phases of a stride-2 layer");
+        let at = |px| self.phase_of(ci, y % 2, px) + (y / 2) * self.phase().1;
+        let (before, odd) = phased.split_at_mut(at(1));
+        (
+            &mut before[at(0)..][..self.width.div_ceil(2)],
+            &mut odd[..self.width / 2],
+        )
+    }
+
     /// Row `y` of input channel `ci` into its stride phases.
     fn split_row(&self, ci: usize, y: usize, row: &[f32], phased: &mut [f32]) {
         let (s, pw) = (self.stride, self.phase().1);
@@ -335,6 +352,11 @@ impl Conv {
         for (c, &b) in bias.iter().enumerate().take(self.c_out) {
             for i in rows.clone() {
                 let from = &wide[c * n + i * pw - q0..][..ow];
+                if next.stride == 2 {
+                    let (even, odd) = next.column_phases(c, i, &mut next_s.phased);
+                    (next_s.kernels.relu_split)(from, b, even, odd);
+                    continue;
+                }
                 row.iter_mut().zip(from).for_each(|(t, v)| *t = (v + b).max(0.0));
                 next.split_row(c, i, &row, &mut next_s.phased);
             }

@@ -344,6 +344,28 @@ fn pool_and_score(
     w: usize,
     denser: usize,
 ) -> (usize, usize, Vec<f32>) {
+    // Plain loops, compiled again for AVX-512 where the CPU has it: SSE2's four lanes are
+    // the default target's.
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx512f") {
+        #[target_feature(enable = "avx512f")]
+        fn wide(p: &[&[f32]; 12], x: &[f32], h: usize, w: usize, denser: usize) -> (usize, usize, Vec<f32>) {
+            pool_and_score_in(p, x, h, w, denser)
+        }
+        // SAFETY: the CPU has AVX-512 (checked).
+        return unsafe { wide(p, x, h, w, denser) };
+    }
+    pool_and_score_in(p, x, h, w, denser)
+}
+
+#[inline(always)]
+fn pool_and_score_in(
+    p: &[&[f32]; 12],
+    x: &[f32],
+    h: usize,
+    w: usize,
+    denser: usize,
+) -> (usize, usize, Vec<f32>) {
     let side = CELLS.isqrt();
     let reach = (side - 1) * denser;
     let (mh, mw) = (h.saturating_sub(reach), w.saturating_sub(reach));
