@@ -31,10 +31,14 @@ pub struct Packed {
 
 impl Packed {
     pub fn new(width: usize, height: usize, rgb: &[u8]) -> Self {
-        let px = rgb
-            .chunks_exact(3)
-            .map(|p| p[0] as u32 | (p[1] as u32) << 8 | (p[2] as u32) << 16)
-            .collect();
+        let mut px = vec![0; rgb.len() / 3];
+        #[cfg(target_arch = "x86_64")]
+        if std::is_x86_feature_detected!("avx512vbmi") && std::is_x86_feature_detected!("avx512bw") {
+            // SAFETY: the CPU has the features (checked).
+            unsafe { avx512::pack(rgb, &mut px) };
+            return Self { width, height, px };
+        }
+        pack(rgb, &mut px);
         Self { width, height, px }
     }
 
@@ -69,6 +73,13 @@ fn weights(fx: f32, fy: f32, gain: f32) -> [f32; 4] {
         (-lower).mul_add(fx, lower),
         lower * fx,
     ]
+}
+
+/// Each pixel's three bytes into a word: a frame's worth, once a call, before the views.
+fn pack(rgb: &[u8], px: &mut [u32]) {
+    for (w, p) in px.iter_mut().zip(rgb.chunks_exact(3)) {
+        *w = p[0] as u32 | (p[1] as u32) << 8 | (p[2] as u32) << 16;
+    }
 }
 
 fn unpack(p: u32) -> [f32; 3] {
@@ -402,6 +413,27 @@ mod avx512 {
         }
     }
 
+    /// super::pack, 16 pixels (48 bytes) to a byte permute: the serial pass before the views'
+    /// parallel ones was 2% of the whole search one pixel at a time.
+    #[target_feature(enable = "avx512f,avx512bw,avx512vbmi")]
+    pub fn pack(rgb: &[u8], px: &mut [u32]) {
+        assert_eq!(rgb.len(), 3 * px.len(), "three bytes a pixel");
+        let spread = _mm512_set_epi32(
+            0x2f2e2d, 0x2c2b2a, 0x292827, 0x262524, 0x232221, 0x201f1e, 0x1d1c1b, 0x1a1918, 0x171615,
+            0x141312, 0x11100f, 0x0e0d0c, 0x0b0a09, 0x080706, 0x050403, 0x020100,
+        );
+        let blocks = px.len() / BLOCK;
+        for b in 0..blocks {
+            // SAFETY: block b's 48 bytes and 16 words are inside `rgb` and `px` (b < blocks).
+            unsafe {
+                let bytes = _mm512_maskz_loadu_epi8((1 << 48) - 1, rgb.as_ptr().add(48 * b) as *const _);
+                let words = _mm512_maskz_permutexvar_epi8(0x7777_7777_7777_7777, spread, bytes);
+                _mm512_storeu_si512(px.as_mut_ptr().add(BLOCK * b) as *mut _, words);
+            }
+        }
+        super::pack(&rgb[48 * blocks..], &mut px[BLOCK * blocks..]);
+    }
+
     /// The words `at[step * l]` and `at[step * l + 1]` of the 16 lanes `l`, for a step of 1
     /// or 2: two runs of a row.
     ///
@@ -649,6 +681,17 @@ mod tests {
                     }
                 }
             }
+        }
+    }
+
+    #[test]
+    fn a_frame_packs_a_pixel_to_a_word() {
+        let f = frame();
+        let rgb: Vec<u8> = (0..3 * 97 * 61).map(|i| ((i * 7919) % 251) as u8).collect();
+        assert_eq!(f.px.len(), 97 * 61);
+        for (i, w) in f.px.iter().enumerate() {
+            let want = rgb[3 * i] as u32 | (rgb[3 * i + 1] as u32) << 8 | (rgb[3 * i + 2] as u32) << 16;
+            assert_eq!(*w, want, "pixel {i}");
         }
     }
 
