@@ -18,7 +18,11 @@ use maps::{Map, Maps};
 use pixels::{Pixels, Window};
 use std::cell::RefCell;
 
-wit_bindgen::generate!({ path: "../wit", world: "vision-plugin" });
+wit_bindgen::generate!({
+    path: "../wit",
+    world: "vision-plugin",
+    ownership: Borrowing { duplicate_if_necessary: true },
+});
 
 thread_local! {
     static STATE: RefCell<Option<Grasp>> = const { RefCell::new(None) };
@@ -46,7 +50,7 @@ impl Guest for Plugin {
         Ok(())
     }
 
-    fn step(frame: Frame) -> Result<Action, String> {
+    fn step(frame: FrameResult) -> Result<Action, String> {
         with(|g| {
             let o = g.step(frame.width as usize, frame.height as usize, &frame.rgb)?;
             let d = o.decision;
@@ -63,7 +67,7 @@ impl Guest for Plugin {
         })
     }
 
-    fn activation(frame: Frame) -> Result<Heatmap, String> {
+    fn activation(frame: FrameResult) -> Result<Heatmap, String> {
         with(|g| {
             let m = g.map(frame.width as usize, frame.height as usize, &frame.rgb)?;
             Ok(Heatmap {
@@ -82,10 +86,12 @@ struct HostMaps(Model);
 
 impl Maps for HostMaps {
     fn maps(&mut self, frame: &Pixels, windows: &[Window]) -> Result<Vec<Map>, String> {
-        let frame = Frame {
+        // Borrowed: the frame goes to the host straight from the plugin's memory, not first
+        // copied within it.
+        let frame = FrameParam {
             width: frame.width as u32,
             height: frame.height as u32,
-            rgb: frame.rgb().to_vec(),
+            rgb: frame.rgb(),
             stamp_ns: 0,
         };
         let views: Vec<View> = windows
@@ -100,7 +106,7 @@ impl Maps for HostMaps {
                 deg: w.deg,
             })
             .collect();
-        let maps = self.0.maps(&frame, &views)?;
+        let maps = self.0.maps(frame, &views)?;
         Ok(maps
             .into_iter()
             .map(|m| Map {
