@@ -1,11 +1,13 @@
 //! The whole search's maps, natively: eleven 640x480 views (turned -50..50 degrees) of the red
-//! cube's demonstration frame (on every core), and one view alone; the median of 40 and, for
-//! a machine shared with others, the fastest; in milliseconds.
+//! cube's demonstration frame (on every core), and one view alone; then one view's sampling
+//! alone (into conv1's phases, one thread), unturned and turned; the median of 40 and, for a
+//! machine shared with others, the fastest; in milliseconds.
 //! The harness behind the native-inference figures in docs/benchmarks.md:
 //!
 //!     cargo run --release -p native-graspnet --example search
 
-use native_graspnet::{Model, View};
+use graspnet::hand_conv::Conv;
+use native_graspnet::{Model, View, views};
 use std::time::Instant;
 
 /// The median and the fastest of 40 runs.
@@ -49,5 +51,27 @@ fn main() -> anyhow::Result<()> {
         "11 views: {:.1} ms (fastest {:.1}); one view alone: unturned {:.2} ms ({:.2}), turned 10 degrees {:.2} ms ({:.2})",
         all.0, all.1, unturned.0, unturned.1, turned.0, turned.1
     );
+    let frame = views::Packed::new(w, h, rgb);
+    let conv1 = Conv {
+        c_in: 3,
+        c_out: 8,
+        height: h,
+        width: w,
+        kernel: 5,
+        stride: 2,
+    };
+    let mut scratch = conv1.scratch();
+    let phased = conv1.phased_mut(&mut scratch);
+    let sampled: Vec<String> = [0, 10, 30, 50]
+        .map(|deg| {
+            let view = View {
+                deg: deg as f32,
+                ..views[5]
+            };
+            let (m, f) = median(|| views::phases_into(&frame, &view, (0.5, -1.0), &conv1, 0..h, phased));
+            format!("{deg} degrees {m:.2} ms ({f:.2})")
+        })
+        .into();
+    println!("one view's sampling alone: {}", sampled.join(", "));
     Ok(())
 }

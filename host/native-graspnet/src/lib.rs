@@ -13,7 +13,8 @@
 //! their sampling cross the sandbox's boundary. The views and their maps are exactly the
 //! plugin's own (its windows, and its dense map at 8 px: plugins/vision-grasp/src/dense.rs).
 
-mod views;
+/// Public for the search example, which times the sampling apart from the network.
+pub mod views;
 
 use graspnet::model::{OFFSET, PIXEL_MEAN, PIXEL_STD, STRIDE};
 use rayon::prelude::*;
