@@ -357,7 +357,13 @@ mod avx512 {
             }
         }
         // SAFETY: BLOCK floats from arrays of BLOCK.
-        unsafe { [0, 1, 2].map(|c| _mm512_loadu_ps(out[c].as_ptr())) }
+        unsafe {
+            [
+                _mm512_loadu_ps(out[0].as_ptr()),
+                _mm512_loadu_ps(out[1].as_ptr()),
+                _mm512_loadu_ps(out[2].as_ptr()),
+            ]
+        }
     }
 
     #[target_feature(enable = "avx512f,avx512bw")]
