@@ -223,14 +223,16 @@ mod avx512 {
     }
 
     /// Whether every cell and its right and lower neighbours are inside the frame, where
-    /// mirroring leaves them as they are.
+    /// mirroring leaves them as they are, and their indices are exact as floats (below 2^24:
+    /// a frame of at most 4096 x 4096, as the host's limits allow).
     #[target_feature(enable = "avx512f")]
     #[inline]
     fn inside(f: &Packed, at: &Cells) -> bool {
         let (w, h) = (f.width as i32 - 2, f.height as i32 - 2);
-        _mm512_cmple_epu32_mask(at.x0, _mm512_set1_epi32(w))
-            & _mm512_cmple_epu32_mask(at.y0, _mm512_set1_epi32(h))
-            == 0xffff
+        f.px.len() <= 1 << 24
+            && _mm512_cmple_epu32_mask(at.x0, _mm512_set1_epi32(w))
+                & _mm512_cmple_epu32_mask(at.y0, _mm512_set1_epi32(h))
+                == 0xffff
     }
 
     /// The samples of 16 frame points, normalised, by whichever way fetches their
@@ -241,7 +243,8 @@ mod avx512 {
     fn samples(f: &Packed, u: __m512, v: __m512, norm: (f32, f32), fetch: Fetch) -> [__m512; 3] {
         let at = cells(u, v);
         if inside(f, &at) {
-            return mix(fetch.of(f, &at), &at, norm);
+            // SAFETY: the cells are inside (checked).
+            return mix(unsafe { fetch.of(f, &at) }, &at, norm);
         }
         let near = within(at.u0, f.width as f32) & within(at.v0, f.height as f32) == 0xffff;
         if near && f.px.len() <= i32::MAX as usize {
@@ -259,27 +262,35 @@ mod avx512 {
     }
 
     impl Fetch {
+        /// # Safety
+        /// The cells must be [`inside`].
         #[target_feature(enable = "avx512f,avx512bw")]
         #[inline]
-        fn of(self, f: &Packed, at: &Cells) -> [__m512i; 4] {
-            match self {
-                Fetch::Gathers => gathers(f, at),
-                Fetch::Runs(steps, step) => row_runs(f, at, steps, step),
+        unsafe fn of(self, f: &Packed, at: &Cells) -> [__m512i; 4] {
+            // SAFETY: the caller's promise.
+            unsafe {
+                match self {
+                    Fetch::Gathers => gathers(f, at),
+                    Fetch::Runs(steps, step) => row_runs(f, at, steps, step),
+                }
             }
         }
     }
 
     /// The four neighbours (top-left, top-right, bottom-left, bottom-right) of cells inside
     /// the frame, by gathers: one index, four bases.
+    ///
+    /// # Safety
+    /// The cells must be [`inside`].
     #[target_feature(enable = "avx512f")]
     #[inline]
-    fn gathers(f: &Packed, at: &Cells) -> [__m512i; 4] {
-        assert!(inside(f, at) && f.px.len() < 1 << 24, "cells inside the frame");
-        // Exact in floats: whole numbers below 2^24.
+    unsafe fn gathers(f: &Packed, at: &Cells) -> [__m512i; 4] {
+        // Exact in floats: whole numbers below 2^24 (inside).
         let width = _mm512_set1_ps(f.width as f32);
         let i = _mm512_cvttps_epi32(_mm512_fmadd_ps(at.v0, width, at.u0));
         let p = f.px.as_ptr() as *const i32;
-        // SAFETY: cells and their right and lower neighbours inside the frame (asserted).
+        // SAFETY: cells and their right and lower neighbours inside the frame (the caller's
+        // promise).
         unsafe {
             [
                 _mm512_i32gather_epi32::<4>(i, p),
@@ -399,19 +410,22 @@ mod avx512 {
 
     /// An unturned row's neighbours: where every lane's cell is every `step`th word from the
     /// first lane's on one frame row, two or four loads instead of four gathers.
+    ///
+    /// # Safety
+    /// The cells must be [`inside`].
     #[target_feature(enable = "avx512f")]
     #[inline]
-    fn row_runs(f: &Packed, at: &Cells, steps: __m512i, step: usize) -> [__m512i; 4] {
+    unsafe fn row_runs(f: &Packed, at: &Cells, steps: __m512i, step: usize) -> [__m512i; 4] {
         let first = (_mm512_cvtsi512_si32(at.x0), _mm512_cvtsi512_si32(at.y0));
         let run = _mm512_cmpeq_epi32_mask(at.x0, _mm512_add_epi32(_mm512_set1_epi32(first.0), steps))
             & _mm512_cmpeq_epi32_mask(at.y0, _mm512_set1_epi32(first.1))
             == 0xffff;
-        if !(run && inside(f, at)) {
-            return gathers(f, at);
+        // SAFETY (both): the cells are inside (the caller's promise). A run's loads read from
+        // its first lane's cell to its last lane's right neighbour, on that row and the next.
+        if !run {
+            return unsafe { gathers(f, at) };
         }
         let start = first.1 as usize * f.width + first.0 as usize;
-        // SAFETY: the run's loads read from its first lane's cell to its last lane's right
-        // neighbour, on that row and the next, all inside the frame (checked).
         unsafe {
             let top = runs(f.px.as_ptr().add(start), step);
             let bottom = runs(f.px.as_ptr().add(start + f.width), step);

@@ -5,7 +5,7 @@
 use burn::prelude::Device;
 use graspnet::export::{geometry_metadata, to_onnx};
 use graspnet::model::GraspNet;
-use native_graspnet::{MAX_VIEWS, Model, View};
+use native_graspnet::{MAX_SIDE, MAX_VIEWS, Model, View};
 use vision_grasp::maps::Maps;
 use vision_grasp::meta::ModelMeta;
 use vision_grasp::net::{Net, Onnx};
@@ -159,4 +159,14 @@ fn requests_beyond_the_limits_are_refused_with_the_reason() {
     };
     let map = &model.maps(w, h, &rgb, &[tiny]).unwrap()[0];
     assert_eq!((map.rows, map.cols, map.values.len()), (0, 0, 0));
+    // The largest frame the limits allow is served, not only refused around.
+    let side = MAX_SIDE;
+    let big = vec![100u8; 3 * side * side];
+    let centred = View {
+        at: (2048.0, 2048.0),
+        deg: 10.0,
+        ..view
+    };
+    let map = &model.maps(side, side, &big, &[centred]).unwrap()[0];
+    assert_eq!((map.rows, map.cols), (1, 1));
 }
