@@ -6,7 +6,7 @@
 //!
 //!     cargo run --release -p native-graspnet --example search
 
-use graspnet::hand_conv::Conv;
+use graspnet::{hand_conv::Conv, hand_net::CONVS};
 use native_graspnet::{Model, View, views};
 use std::time::Instant;
 
@@ -53,12 +53,9 @@ fn main() -> anyhow::Result<()> {
     );
     let frame = views::Packed::new(w, h, rgb);
     let conv1 = Conv {
-        c_in: 3,
-        c_out: 8,
         height: h,
         width: w,
-        kernel: 5,
-        stride: 2,
+        ..CONVS[0]
     };
     let mut scratch = conv1.scratch();
     let phased = conv1.phased_mut(&mut scratch);
