@@ -54,9 +54,11 @@ plugins:                          # the sandbox of every vision plugin (docs/plu
   memory_mb: 256                  # linear memory cap per instance
   step_budget_ms: 2000            # one step longer than this is cut off and the arm stopped; a
                                   # whole-frame search (a pick's first step, or after a loss)
-                                  # takes ~0.3 s on 2 idle cores and >1 s under load; tracking
-                                  # steps ~8 ms (docs/benchmarks.md)
-  configure_budget_ms: 10000      # instantiation + configure (parsing the model)
+                                  # takes ~16 ms with the host's inference and ~0.3 s inside
+                                  # the sandbox on 2 idle cores, >1 s there under load;
+                                  # tracking steps ~1 and ~8 ms (docs/benchmarks.md)
+  configure_budget_ms: 10000      # instantiation + configure (parsing the model, preparing
+                                  # the inference for the camera's frames)
 
 blocks:
   - {id: block01, name: red_cube, shape: cube, color: red, size_mm: [40, 40, 40], lookalike: block02}

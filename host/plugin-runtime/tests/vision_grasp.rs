@@ -149,21 +149,26 @@ fn points_at_the_block_and_finds_its_rotation_within_one_step() {
     }
 }
 
-#[test]
-fn the_hosts_inference_and_the_plugins_own_give_the_same_actions() {
+/// The scenes the simulator rendered, then the demonstration moved and turned.
+fn scene_frames() -> Vec<plugin_runtime::Frame> {
     let dir = root()
         .join("host/plugin-runtime/tests/fixtures/scenes")
         .join(OBJECT);
     let scenes = graspnet::scene::load(&dir).unwrap();
-    let model = trained_model();
-    let rt = runtime();
-    let loaded = rt.load(&wasm("vision-grasp")).unwrap();
     let mut frames: Vec<_> = scenes
         .iter()
         .map(|s| frame_from(&image::open(dir.join(&s.frame)).unwrap().to_rgb8(), 0))
         .collect();
     frames.push(frame_from(&moved(&demo_image(OBJECT), 21.0, -13.0, -25.0), 0));
-    for frame in &frames {
+    frames
+}
+
+#[test]
+fn the_hosts_inference_and_the_plugins_own_give_the_same_actions() {
+    let model = trained_model();
+    let rt = runtime();
+    let loaded = rt.load(&wasm("vision-grasp")).unwrap();
+    for frame in &scene_frames() {
         let [host, own] = BOTH.map(|config| {
             let mut p = rt.instantiate(&loaded, LIMITS, &model, config).unwrap();
             let first = p.step(frame).unwrap();
@@ -194,6 +199,41 @@ fn the_hosts_inference_and_the_plugins_own_give_the_same_actions() {
             .map(|(a, b)| (a - b).abs())
             .fold(0f32, f32::max);
         assert!(worst < 1e-5, "the maps differ by {worst}");
+    }
+}
+
+#[test]
+fn preparing_for_frames_at_configure_changes_no_action() {
+    // Configure prepares the inference on a blank frame (`frame_size`, 640x480 by default):
+    // nothing a step remembers may come of it. Steps through moved and rendered frames, so
+    // that whole searches, tracking and a lost target all follow it.
+    let frames = scene_frames();
+    let model = trained_model();
+    let rt = runtime();
+    let loaded = rt.load(&wasm("vision-grasp")).unwrap();
+    for inference in BOTH {
+        let [none, default, other] = ["frame_size: null", "", "frame_size: [320, 240]"].map(|size| {
+            let config = format!("{inference}\n{size}");
+            let mut p = rt.instantiate(&loaded, LIMITS, &model, &config).unwrap();
+            let actions: Vec<String> = frames
+                .iter()
+                .flat_map(|f| [f, f])
+                .map(|f| format!("{:?}", p.step(f).unwrap()))
+                .collect();
+            actions
+        });
+        assert_eq!(none, default, "{inference}");
+        assert_eq!(none, other, "{inference}");
+    }
+    for (size, says) in [
+        ("[0, 480]", "each side must be 1..=4096"),
+        ("[640, 5000]", "each side must be 1..=4096"),
+        ("640", "give [width, height], or null"),
+    ] {
+        let config = format!("frame_size: {size}");
+        let e = rt.instantiate(&loaded, LIMITS, &model, &config).err().unwrap();
+        let e = format!("{e:#}");
+        assert!(e.contains("frame_size") && e.contains(says), "{config}: {e}");
     }
 }
 

@@ -16,6 +16,10 @@
 //! a step off the candidates (then the candidates again, and so on): a block turned midway
 //! between two candidates is at the edge of what the network answers to from both. Same frames
 //! in the same order, same actions.
+//!
+//! Configure prepares the inference for the camera's frame size (`frame_size`) on a blank
+//! frame, with a first step's windows, so that a pick's first step does not pay what a first
+//! use costs (plans, buffers, memory).
 
 use crate::maps::{Inference, Map, Maps};
 use crate::meta::ModelMeta;
@@ -48,9 +52,14 @@ pub struct Outcome {
 pub type HostMaps<'a> = &'a dyn Fn(&[u8]) -> Result<Box<dyn Maps>, String>;
 
 impl Grasp {
-    /// `config`: the servo's settings (`ServoConfig`) and `inference` (`Inference`), YAML.
+    /// `config`: the servo's settings (`ServoConfig`), `inference` (`Inference`) and
+    /// `frame_size`, YAML.
     pub fn new(model: &[u8], config: &str, host: HostMaps) -> Result<Self, String> {
-        let (servo, inference) = settings(config)?;
+        let Settings {
+            servo,
+            inference,
+            frame_size,
+        } = settings(config)?;
         servo.check().map_err(|e| format!("config: {e}"))?;
         let onnx = Onnx::read(model)?;
         let meta = onnx.meta.clone();
@@ -70,7 +79,7 @@ impl Grasp {
         } else {
             servo.rotations()
         };
-        Ok(Self {
+        let mut grasp = Self {
             maps,
             meta,
             inference,
@@ -78,7 +87,36 @@ impl Grasp {
             rotations,
             track: None,
             misses: 0,
-        })
+        };
+        if let Some((w, h)) = frame_size {
+            grasp
+                .warm(w, h)
+                .map_err(|e| format!("config: frame_size: preparing for {w}x{h} frames: {e}"))?;
+        }
+        Ok(grasp)
+    }
+
+    /// Prepares the inference for `width` x `height` frames, on a blank one, with the windows
+    /// a first step asks for: the whole search's, then the refining window's. What a first use
+    /// costs once (plans, buffers, memory) is then paid here rather than on a control tick.
+    /// Nothing the steps remember changes.
+    fn warm(&mut self, width: usize, height: usize) -> Result<(), String> {
+        let blank = vec![0u8; 3 * width * height];
+        let planes = Pixels::new(&self.meta, width, height, &blank)?;
+        let centre = ((width as f32 - 1.0) / 2.0, (height as f32 - 1.0) / 2.0);
+        let sighting = Candidate {
+            rotation_deg: 0.0,
+            score: 0.0,
+            u: centre.0,
+            v: centre.1,
+        };
+        self.maps
+            .warm(&planes, &self.whole_windows(&planes, self.rotations.clone()))?;
+        if self.servo.track_radius_px > 0.0 {
+            let windows = self.around_windows(sighting, self.near_turns(0.0));
+            self.maps.warm(&planes, &windows)?;
+        }
+        Ok(())
     }
 
     pub fn meta(&self) -> &ModelMeta {
@@ -136,15 +174,7 @@ impl Grasp {
             true => self.servo.half_step_rotations(),
             false => self.rotations.clone(),
         };
-        let windows: Vec<Window> = rotations
-            .iter()
-            .map(|&deg| Window {
-                size: (w, h),
-                reference: centre,
-                at: centre,
-                deg,
-            })
-            .collect();
+        let windows = self.whole_windows(planes, rotations);
         let maps = self.maps.maps(planes, &windows)?;
         let candidates: Vec<Candidate> = maps
             .iter()
@@ -175,26 +205,12 @@ impl Grasp {
 
     /// A window around the last sighting, turned by each of `rotations` (0 first).
     fn around(&mut self, planes: &Pixels, last: Candidate, rotations: Vec<f32>) -> Result<Outcome, String> {
-        let m = &self.meta;
-        let cells = (self.servo.track_radius_px / m.stride).ceil().max(1.0);
-        let side = m.crop_size + 2 * (cells * m.stride) as usize;
-        // The window's pixel under its centre cell goes on the last sighting.
-        let reference = m.offset + cells * m.stride;
-        let windows: Vec<Window> = rotations
-            .iter()
-            .map(|&deg| Window {
-                size: (side, side),
-                reference: (reference, reference),
-                at: (last.u, last.v),
-                deg,
-            })
-            .collect();
+        let windows = self.around_windows(last, rotations);
         let maps = self.maps.maps(planes, &windows)?;
-        let r = (reference, reference);
         let candidates: Vec<Candidate> = maps
             .iter()
             .zip(&windows)
-            .map(|(map, window)| candidate(map, r, window.at, window.deg))
+            .map(|(map, window)| candidate(map, window.reference, window.at, window.deg))
             .collect();
         let (w, h) = (planes.width as u32, planes.height as u32);
         Ok(outcome(
@@ -202,20 +218,85 @@ impl Grasp {
             candidates,
         ))
     }
+
+    /// The whole frame turned about its centre by each of `rotations`.
+    fn whole_windows(&self, planes: &Pixels, rotations: Vec<f32>) -> Vec<Window> {
+        let (w, h) = (planes.width, planes.height);
+        let centre = ((w as f32 - 1.0) / 2.0, (h as f32 - 1.0) / 2.0);
+        rotations
+            .into_iter()
+            .map(|deg| Window {
+                size: (w, h),
+                reference: centre,
+                at: centre,
+                deg,
+            })
+            .collect()
+    }
+
+    /// A window around `last`, its centre cell on it, turned by each of `rotations`.
+    fn around_windows(&self, last: Candidate, rotations: Vec<f32>) -> Vec<Window> {
+        let m = &self.meta;
+        let cells = (self.servo.track_radius_px / m.stride).ceil().max(1.0);
+        let side = m.crop_size + 2 * (cells * m.stride) as usize;
+        // The window's pixel under its centre cell goes on the last sighting.
+        let reference = m.offset + cells * m.stride;
+        rotations
+            .into_iter()
+            .map(|deg| Window {
+                size: (side, side),
+                reference: (reference, reference),
+                at: (last.u, last.v),
+                deg,
+            })
+            .collect()
+    }
 }
 
-/// The servo's settings and the inference to use, from the configure string.
-fn settings(config: &str) -> Result<(ServoConfig, Inference), String> {
-    if config.trim().is_empty() {
-        return Ok((ServoConfig::default(), Inference::default()));
-    }
-    let mut value: serde_yaml::Value = serde_yaml::from_str(config).map_err(|e| format!("config: {e}"))?;
-    let inference = match value.as_mapping_mut().and_then(|m| m.remove("inference")) {
+/// What the configure string sets.
+struct Settings {
+    servo: ServoConfig,
+    inference: Inference,
+    /// The camera's frame size (width, height), to prepare the inference for; None: not.
+    frame_size: Option<(usize, usize)>,
+}
+
+/// The cell's wrist camera (and the paper's).
+const FRAME_SIZE: (usize, usize) = (640, 480);
+
+/// The largest frame side `frame_size` may name: the host's inference serves no larger.
+const MAX_SIDE: usize = 4096;
+
+/// The servo's settings and the plugin's own (`inference`, `frame_size`), from the configure
+/// string.
+fn settings(config: &str) -> Result<Settings, String> {
+    let mut value: serde_yaml::Value = match config.trim().is_empty() {
+        true => serde_yaml::Value::Mapping(Default::default()),
+        false => serde_yaml::from_str(config).map_err(|e| format!("config: {e}"))?,
+    };
+    let mut own = |key: &str| value.as_mapping_mut().and_then(|m| m.remove(key));
+    let inference = match own("inference") {
         Some(v) => serde_yaml::from_value(v).map_err(|e| format!("config: inference: {e}"))?,
         None => Inference::default(),
     };
+    let frame_size = match own("frame_size") {
+        Some(v) => serde_yaml::from_value::<Option<(usize, usize)>>(v)
+            .map_err(|e| format!("config: frame_size: {e} (give [width, height], or null)"))?,
+        None => Some(FRAME_SIZE),
+    };
+    if let Some((w, h)) = frame_size
+        && [w, h].iter().any(|side| !(1..=MAX_SIDE).contains(side))
+    {
+        return Err(format!(
+            "config: frame_size: [{w}, {h}]: each side must be 1..={MAX_SIDE}"
+        ));
+    }
     let servo = serde_yaml::from_value(value).map_err(|e| format!("config: {e}"))?;
-    Ok((servo, inference))
+    Ok(Settings {
+        servo,
+        inference,
+        frame_size,
+    })
 }
 
 /// The best cell of the map of a window turned `deg`, whose pixel `reference` lies on frame

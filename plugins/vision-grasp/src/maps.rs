@@ -17,6 +17,12 @@ pub struct Map {
 pub trait Maps {
     /// The map of each of `windows` of the frame, in order.
     fn maps(&mut self, frame: &Pixels, windows: &[Window]) -> Result<Vec<Map>, String>;
+
+    /// Makes ready what `maps` of such windows needs the first time, so that it is not paid
+    /// on a step: by default, runs them once.
+    fn warm(&mut self, frame: &Pixels, windows: &[Window]) -> Result<(), String> {
+        self.maps(frame, windows).map(drop)
+    }
 }
 
 /// Which of them a plugin uses (its config's `inference`).

@@ -57,9 +57,8 @@ impl Net {
         })
     }
 
-    /// The activation map(s) of `input` (`shape` [n, 3, h, w], normalised): n maps of
-    /// (rows, columns) row-major.
-    pub fn run(&mut self, input: &[f32], shape: [usize; 4]) -> Result<(Vec<f32>, usize, usize), String> {
+    /// The optimised plan for input `shape` [n, 3, h, w], made on first use and kept.
+    fn plan(&mut self, shape: [usize; 4]) -> Result<&Arc<TypedRunnableModel>, String> {
         if !self.plans.contains_key(&shape) {
             let plan = self
                 .model
@@ -70,7 +69,13 @@ impl Net {
                 .map_err(|e| format!("model: cannot plan for input {shape:?}: {e}"))?;
             self.plans.insert(shape, plan);
         }
-        let plan = &self.plans[&shape];
+        Ok(&self.plans[&shape])
+    }
+
+    /// The activation map(s) of `input` (`shape` [n, 3, h, w], normalised): n maps of
+    /// (rows, columns) row-major.
+    pub fn run(&mut self, input: &[f32], shape: [usize; 4]) -> Result<(Vec<f32>, usize, usize), String> {
+        let plan = self.plan(shape)?;
         let x = Tensor::from_shape(&shape, input).map_err(|e| e.to_string())?;
         let out = plan
             .run(tvec!(x.into()))
@@ -108,5 +113,14 @@ impl Maps for Net {
             });
         }
         Ok(maps)
+    }
+
+    /// The plans only: making one is most of a first run's cost, and running eleven whole
+    /// frames in the sandbox would add a third of a second to configure for little more.
+    fn warm(&mut self, _frame: &Pixels, windows: &[Window]) -> Result<(), String> {
+        for w in windows {
+            self.plan([1, 3, w.size.1, w.size.0])?;
+        }
+        Ok(())
     }
 }
