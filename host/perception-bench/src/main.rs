@@ -1,10 +1,14 @@
 //! `cargo xtask bench perception`'s Rust side: tract native on the nine-plane batch, one
 //! `step` of each plugin inside wasmtime on a 640x480 frame, and a hot swap of vision-grasp's
-//! model during a 30 Hz loop of steps. One JSON line per measurement.
+//! model during a 30 Hz loop of steps. One JSON line per measurement: its median, and with a
+//! reference, the median of ONNX Runtime's batches timed one beside each sample (`reference`).
 //!
-//!     perception-bench MODEL.onnx DEMO_FRAME.png TARGET_DIR [RUNS]
+//!     perception-bench MODEL.onnx DEMO_FRAME.png TARGET_DIR [PYTHON ORT_SCRIPT]
+
+mod reference;
 
 use plugin_runtime::{Frame, HotPlugin, Limits, Runtime, Source, SwapEvent};
+use reference::Reference;
 use std::path::Path;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -15,31 +19,103 @@ fn median(mut t: Vec<f64>) -> f64 {
     t[t.len() / 2]
 }
 
-fn time(runs: usize, mut f: impl FnMut()) -> f64 {
-    f();
-    median(
-        (0..runs)
-            .map(|_| {
-                let t = Instant::now();
-                f();
-                t.elapsed().as_secs_f64() * 1e3
-            })
-            .collect(),
-    )
+/// A measurement's median and fastest sample (ms); with a reference, the same of its samples.
+#[derive(Clone, Copy)]
+struct Figure {
+    median: f64,
+    fastest: f64,
+    reference: Option<(f64, f64)>,
 }
 
-fn report(what: &str, ms: f64) {
-    println!("{}", serde_json::json!({"what": what, "median_ms": ms}));
+impl Figure {
+    fn of(ms: Vec<f64>, reference: Vec<f64>) -> Self {
+        let fastest = |t: &[f64]| t.iter().copied().fold(f64::INFINITY, f64::min);
+        Self {
+            fastest: fastest(&ms),
+            median: median(ms),
+            reference: (!reference.is_empty()).then(|| (median(reference.clone()), fastest(&reference))),
+        }
+    }
+
+    /// One figure with no reference: a measurement of its own kind (a swap, a slowest tick).
+    fn alone(ms: f64) -> Self {
+        Self::of(vec![ms], vec![])
+    }
+}
+
+/// Samples of a measurement (ms), each taken right after one of the reference's.
+struct Timing {
+    reference: Option<Reference>,
+}
+
+impl Timing {
+    /// `sample` timed `runs` times, each right after an untimed one: both sides are timed on
+    /// their second run in a row, with their caches as a loop of them leaves them.
+    fn median(&mut self, runs: usize, mut sample: impl FnMut()) -> anyhow::Result<Figure> {
+        self.samples(runs, || {
+            sample();
+            let t = Instant::now();
+            sample();
+            Ok(t.elapsed().as_secs_f64() * 1e3)
+        })
+    }
+
+    /// `runs` samples that time themselves: their median, and the reference's beside them.
+    fn samples(
+        &mut self,
+        runs: usize,
+        mut sample: impl FnMut() -> anyhow::Result<f64>,
+    ) -> anyhow::Result<Figure> {
+        let (mut ms, mut reference) = (vec![], vec![]);
+        for _ in 0..runs {
+            if let Some(r) = &mut self.reference {
+                std::thread::sleep(SETTLE);
+                reference.push(r.sample()?);
+                std::thread::sleep(SETTLE);
+            }
+            ms.push(sample()?);
+        }
+        Ok(Figure::of(ms, reference))
+    }
+}
+
+const RUNS: usize = 10;
+
+/// A pause between the two sides: ONNX Runtime's threads spin on after a batch, as rayon's do
+/// after a map, and either would take a core from the other's next sample (measured: the whole
+/// search 22-24 ms right after a batch, 15.5-16.3 ms with ONNX Runtime's spinning off).
+const SETTLE: Duration = Duration::from_millis(20);
+
+/// New instances whose first step is timed: a first step has no untimed run before it, so it
+/// is noisier than the others, and a new instance costs only ~20 ms to make.
+const FIRSTS: usize = 20;
+
+fn report(what: &str, f: Figure) {
+    let (reference, reference_fastest) = f.reference.unzip();
+    println!(
+        "{}",
+        serde_json::json!({
+            "what": what,
+            "median_ms": f.median,
+            "fastest_ms": f.fastest,
+            "reference_ms": reference,
+            "reference_fastest_ms": reference_fastest,
+        })
+    );
 }
 
 fn main() -> anyhow::Result<()> {
     let args: Vec<String> = std::env::args().collect();
     anyhow::ensure!(
-        args.len() >= 4,
-        "usage: perception-bench MODEL.onnx DEMO_FRAME.png TARGET_DIR [RUNS]"
+        args.len() == 4 || args.len() == 6,
+        "usage: perception-bench MODEL.onnx DEMO_FRAME.png TARGET_DIR [PYTHON ORT_SCRIPT]"
     );
     let (model, demo, target) = (Path::new(&args[1]), Path::new(&args[2]), Path::new(&args[3]));
-    let runs: usize = args.get(4).map_or(Ok(10), |r| r.parse())?;
+    let reference = match &args[4..] {
+        [python, script] => Some(Reference::start(Path::new(python), Path::new(script), model)?),
+        _ => None,
+    };
+    let mut timing = Timing { reference };
     let onnx = std::fs::read(model)?;
 
     // As a batch (the reference's shape) and one plane at a time: tract 0.23 runs a batch of n
@@ -56,17 +132,17 @@ fn main() -> anyhow::Result<()> {
     let (x9, x1) = (plane(9)?, plane(1)?);
     report(
         "tract native, 9 planes as a batch",
-        time(runs, || {
+        timing.median(RUNS, || {
             batch.run(tvec!(x9.clone().into())).unwrap();
-        }),
+        })?,
     );
     report(
         "tract native, 9 planes one by one",
-        time(runs, || {
+        timing.median(RUNS, || {
             for _ in 0..9 {
                 single.run(tvec!(x1.clone().into())).unwrap();
             }
-        }),
+        })?,
     );
 
     let img = image::open(demo)?.to_rgb8();
@@ -120,24 +196,29 @@ fn main() -> anyhow::Result<()> {
     ];
     for (name, model, config, how) in runs_of {
         let loaded = runtime.load(&target.join(format!("wasm32-wasip2/release/{name}.wasm")))?;
-        let mut p = runtime.instantiate(&loaded, limits, &model, &config)?;
-        let first = Instant::now();
-        let a = p.step(&frame)?;
-        let first = first.elapsed().as_secs_f64() * 1e3;
         if let Some(inference) = how.strip_prefix("tracking, ") {
+            // Each a new instance's first step, as a pick's is: configured, never stepped.
+            let firsts = timing.samples(FIRSTS, || {
+                let mut p = runtime.instantiate(&loaded, limits, &model, &config)?;
+                let first = Instant::now();
+                p.step(&frame)?;
+                Ok(first.elapsed().as_secs_f64() * 1e3)
+            })?;
             report(
-                &format!("{name} first step, {inference} (whole search, then a window)"),
-                first,
+                &format!("{name} first step of a new instance, {inference} (whole search, then a window)"),
+                firsts,
             );
         }
+        let mut p = runtime.instantiate(&loaded, limits, &model, &config)?;
+        let a = p.step(&frame)?;
         report(
             &format!(
                 "{name} step in wasmtime, {how} ({} rotations)",
                 a.rotations_deg.len()
             ),
-            time(runs, || {
+            timing.median(RUNS, || {
                 p.step(&frame).unwrap();
-            }),
+            })?,
         );
     }
     hot_swap(limits, &onnx, &frame, target)
@@ -194,19 +275,19 @@ fn hot_swap(limits: Limits, onnx: &[u8], frame: &Frame, target: &Path) -> anyhow
         .ok_or_else(|| anyhow::anyhow!("the new model never took over"))?;
     report(
         "hot swap: a new model on disk until it takes over (30 Hz loop)",
-        swap_ms,
+        Figure::alone(swap_ms),
     );
     report(
         "hot swap: median tick before (poll + tracking step)",
-        median(before),
+        Figure::alone(median(before)),
     );
     report(
         "hot swap: slowest tick while the new version was built",
-        building.iter().copied().fold(0.0, f64::max),
+        Figure::alone(building.iter().copied().fold(0.0, f64::max)),
     );
     report(
         "hot swap: the new version's first tick (tracking from its warm-up step)",
-        first,
+        Figure::alone(first),
     );
     Ok(())
 }

@@ -1,6 +1,7 @@
 //! `cargo xtask bench perception`: one vision-plugin step inside wasmtime against ONNX Runtime
 //! (Python, setup venv) on the paper's nine-plane batch, and tract native on the same batch,
-//! all in one run, on a GraspNet-shaped ONNX with random weights.
+//! all in one run, on a GraspNet-shaped ONNX with random weights. ONNX Runtime runs once on its
+//! own (2 and 1 threads), and again beside the Rust side: one batch before each sample there.
 
 use crate::util::{cargo, output, sh};
 use anyhow::Context;
@@ -19,29 +20,45 @@ pub fn run(root: &Path) -> anyhow::Result<()> {
         .arg(&model))?;
     let frame = root.join("graspnet/tests/fixtures/demos/red_cube/frame.png");
 
-    let mut rows = lines(
-        Command::new(root.join(".venv/bin/python"))
-            .arg(root.join("plugins/benches/ort_perception.py"))
-            .arg(&model),
-    )?;
+    let (python, script) = (
+        root.join(".venv/bin/python"),
+        root.join("plugins/benches/ort_perception.py"),
+    );
+    let mut rows = lines(Command::new(&python).arg(&script).arg(&model))?;
     rows.extend(lines(
         Command::new(root.join("target/release/perception-bench"))
             .arg(&model)
             .arg(&frame)
-            .arg(root.join("target")),
+            .arg(root.join("target"))
+            .arg(&python)
+            .arg(&script),
     )?);
-    let reference = rows
+    let alone = rows
         .first()
         .and_then(|r| r["median_ms"].as_f64())
         .context("no ONNX Runtime figure")?;
-    println!("\n| measurement | median ms | vs ONNX Runtime, 9 planes, 2 threads |");
-    println!("|---|---|---|");
+    // Each measurement against ONNX Runtime's batches timed one beside each of its samples,
+    // where it has them; else against the figure above, timed on its own. The median is the
+    // typical sample; the fastest, where both sides ran least disturbed by the machine's load.
+    println!(
+        "\n| measurement | median ms | ONNX Runtime beside it | ratio | fastest ms | ONNX Runtime's fastest beside it | ratio |"
+    );
+    println!("|---|---|---|---|---|---|---|");
     for r in &rows {
-        let ms = r["median_ms"].as_f64().unwrap_or(f64::NAN);
+        let ms = |k: &str| r[k].as_f64();
+        let median = ms("median_ms").unwrap_or(f64::NAN);
+        let (reference, beside) = match ms("reference_ms") {
+            Some(b) => (b, format!("{b:.1}")),
+            None => (alone, "-".into()),
+        };
+        let fastest = match (ms("fastest_ms"), ms("reference_fastest_ms")) {
+            (Some(f), Some(b)) => format!("{f:.1} | {b:.1} | {:.2}x", f / b),
+            _ => "- | - | -".into(),
+        };
         println!(
-            "| {} | {ms:.1} | {:.2}x |",
+            "| {} | {median:.1} | {beside} | {:.2}x | {fastest} |",
             r["what"].as_str().unwrap_or("?"),
-            ms / reference
+            median / reference
         );
     }
     Ok(())
