@@ -168,23 +168,23 @@ impl Grasp {
     /// Every rotation of the whole frame, turned about its centre: the candidates, or after
     /// an odd number of misses the half steps between them.
     fn whole(&mut self, planes: &Pixels) -> Result<Outcome, String> {
-        let (w, h) = (planes.width, planes.height);
-        let centre = ((w as f32 - 1.0) / 2.0, (h as f32 - 1.0) / 2.0);
         let rotations = match self.misses % 2 == 1 && self.rotations.len() > 1 {
             true => self.servo.half_step_rotations(),
             false => self.rotations.clone(),
         };
-        let windows = self.whole_windows(planes, rotations);
-        let maps = self.maps.maps(planes, &windows)?;
-        let candidates: Vec<Candidate> = maps
+        let candidates = self.scored(planes, &self.whole_windows(planes, rotations))?;
+        let (w, h) = (planes.width as u32, planes.height as u32);
+        Ok(outcome(decide(&self.servo, &candidates, w, h), candidates))
+    }
+
+    /// Each window's best cell, as a candidate in the frame.
+    fn scored(&mut self, planes: &Pixels, windows: &[Window]) -> Result<Vec<Candidate>, String> {
+        let maps = self.maps.maps(planes, windows)?;
+        Ok(maps
             .iter()
-            .zip(&windows)
-            .map(|(map, window)| candidate(map, centre, centre, window.deg))
-            .collect();
-        Ok(outcome(
-            decide(&self.servo, &candidates, w as u32, h as u32),
-            candidates,
-        ))
+            .zip(windows)
+            .map(|(map, w)| candidate(map, w.reference, w.at, w.deg))
+            .collect())
     }
 
     /// The tracking rotations next to a sighting turned `deg`.
@@ -205,13 +205,7 @@ impl Grasp {
 
     /// A window around the last sighting, turned by each of `rotations` (0 first).
     fn around(&mut self, planes: &Pixels, last: Candidate, rotations: Vec<f32>) -> Result<Outcome, String> {
-        let windows = self.around_windows(last, rotations);
-        let maps = self.maps.maps(planes, &windows)?;
-        let candidates: Vec<Candidate> = maps
-            .iter()
-            .zip(&windows)
-            .map(|(map, window)| candidate(map, window.reference, window.at, window.deg))
-            .collect();
+        let candidates = self.scored(planes, &self.around_windows(last, rotations))?;
         let (w, h) = (planes.width as u32, planes.height as u32);
         Ok(outcome(
             decide(&self.servo.tracking(), &candidates, w, h),
