@@ -1,7 +1,8 @@
 //! `cargo xtask bench perception`'s Rust side: tract native on the nine-plane batch, one
 //! `step` of each plugin inside wasmtime on a 640x480 frame, and a hot swap of vision-grasp's
-//! model during a 30 Hz loop of steps. One JSON line per measurement: its median, and with a
-//! reference, the median of ONNX Runtime's batches timed one beside each sample (`reference`).
+//! model during a 30 Hz loop of steps. One JSON line per measurement: its median and fastest
+//! sample, and with a reference, the same of ONNX Runtime's batches timed one beside each
+//! sample (`reference`).
 //!
 //!     perception-bench MODEL.onnx DEMO_FRAME.png TARGET_DIR [PYTHON ORT_SCRIPT]
 
@@ -51,7 +52,7 @@ struct Timing {
 impl Timing {
     /// `sample` timed `runs` times, each right after an untimed one: both sides are timed on
     /// their second run in a row, with their caches as a loop of them leaves them.
-    fn median(&mut self, runs: usize, mut sample: impl FnMut()) -> anyhow::Result<Figure> {
+    fn repeated(&mut self, runs: usize, mut sample: impl FnMut()) -> anyhow::Result<Figure> {
         self.samples(runs, || {
             sample();
             let t = Instant::now();
@@ -60,7 +61,7 @@ impl Timing {
         })
     }
 
-    /// `runs` samples that time themselves: their median, and the reference's beside them.
+    /// `runs` samples that time themselves, each after one of the reference's.
     fn samples(
         &mut self,
         runs: usize,
@@ -132,13 +133,13 @@ fn main() -> anyhow::Result<()> {
     let (x9, x1) = (plane(9)?, plane(1)?);
     report(
         "tract native, 9 planes as a batch",
-        timing.median(RUNS, || {
+        timing.repeated(RUNS, || {
             batch.run(tvec!(x9.clone().into())).unwrap();
         })?,
     );
     report(
         "tract native, 9 planes one by one",
-        timing.median(RUNS, || {
+        timing.repeated(RUNS, || {
             for _ in 0..9 {
                 single.run(tvec!(x1.clone().into())).unwrap();
             }
@@ -216,7 +217,7 @@ fn main() -> anyhow::Result<()> {
                 "{name} step in wasmtime, {how} ({} rotations)",
                 a.rotations_deg.len()
             ),
-            timing.median(RUNS, || {
+            timing.repeated(RUNS, || {
                 p.step(&frame).unwrap();
             })?,
         );
