@@ -61,9 +61,12 @@ impl Guest for Plugin {
                 }
             }
             "bomb" => {
+                // Claimed, not written: the cap must stop the growth itself, and writing 64 MB
+                // first could run past the call budget on a loaded machine and be reported as
+                // that instead.
                 let mut hoard: Vec<Vec<u8>> = Vec::new();
                 loop {
-                    hoard.push(vec![1; 16 << 20]);
+                    hoard.push(Vec::with_capacity(16 << 20));
                     std::hint::black_box(&hoard);
                 }
             }
