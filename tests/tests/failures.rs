@@ -72,18 +72,21 @@ fn a_camera_that_stops_mid_servo_stops_the_arm_with_a_stale_error() {
         done.log
     );
     assert!(gone < Duration::from_secs(2), "the host took {gone:?} to stop");
-    // Stopped from servo speed, the arm comes to rest within a second (it was still turning
-    // at 0.013 rad/s 300 ms after the stop once, on a loaded machine).
+    // Stopped from servo speed, the arm comes to rest within a second of the cell's time
+    // (it was still turning at 0.013 rad/s 300 ms after the stop once, on a loaded machine).
+    // The cell's clock, not the wall's: a loaded machine runs the realtime sim slower than
+    // the wall (in CI once, 0.016 rad/s a wall second later).
     let s = c.state(e2e::T).unwrap();
     assert_eq!(s.mode, ArmMode::Idle, "the arm is not stopped: {s:?}");
-    let deadline = Instant::now() + Duration::from_secs(1);
+    let deadline_ns = s.stamp_ns + 1_000_000_000;
+    let wall_cap = Instant::now() + Duration::from_secs(10);
     loop {
         let s = c.fresh_state(e2e::T).unwrap();
         if s.dq.iter().all(|v| v.abs() < 0.01) {
             break;
         }
         assert!(
-            Instant::now() < deadline,
+            s.stamp_ns < deadline_ns && Instant::now() < wall_cap,
             "the arm still moves a second after the stop: {s:?}"
         );
         std::thread::sleep(Duration::from_millis(50));
