@@ -473,7 +473,12 @@ impl Arm {
             return;
         }
         let v = feedforward + Vector6::new(ep.x, ep.y, ep.z, er.x, er.y, er.z) * TRACK_GAIN;
-        let pull = (self.rest - self.q_des) * 0.5;
+        // The posture pull moves the joints with the tool held still: only while the arm
+        // moves, or a stopped arm would keep creeping towards the rest posture.
+        let pull = match self.motion {
+            Motion::Idle | Motion::Fault(_) => Joints::zeros(),
+            _ => (self.rest - self.q_des) * 0.5,
+        };
         let mut dq = dls(&j, &v, 0.02, &pull);
         let over = (0..7)
             .map(|i| dq[i].abs() / (0.8 * JOINT_SPEED[i]))

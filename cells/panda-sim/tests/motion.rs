@@ -193,3 +193,36 @@ fn a_realtime_cell_that_lagged_keeps_to_the_wall_clock_again() {
         "the cell barely ran: {sim_s} s in {wall_s} s"
     );
 }
+
+#[test]
+fn a_stopped_arm_holds_its_joints_still() {
+    // Seven joints can move the elbow with the tool held still: at rest they must not, or a
+    // stopped arm keeps creeping (it was 0.016 rad/s a second after a servo's stop).
+    let sim = Sim::start("lockstep");
+    let c = sim.client();
+    c.sim_reset(None, T).unwrap();
+    let (mut ls, _) = Lockstep::new(&c);
+    let rate = sim.cell.camera.rate_hz as usize;
+    // Away from the rest posture: across, down and turned, as a pick's servo leaves the arm.
+    for _ in 0..rate {
+        ls.twist(Twist::new(0.1, -0.1, -0.1, -0.5));
+    }
+    ls.twist(Twist::zero());
+    for _ in 0..rate / 3 {
+        ls.idle();
+    }
+    // States come every 10 ms of the cell's time; a frame comes after the last before it.
+    let joints = |f: cell_client::Frame| c.state_after(f.meta.stamp_ns - 10_000_000, T).unwrap();
+    let a = joints(ls.idle());
+    for _ in 0..rate {
+        ls.idle();
+    }
+    let b = joints(ls.idle());
+    let drift = (0..7).map(|i| (b.q[i] - a.q[i]).abs()).fold(0.0, f64::max);
+    println!("joints moved up to {drift:.5} rad in the second after the stop");
+    assert_eq!(a.mode, cell_protocol::ArmMode::Idle, "{a:?}");
+    assert!(
+        drift < 1e-3,
+        "a stopped arm's joints moved {drift:.4} rad in a second"
+    );
+}
