@@ -72,10 +72,10 @@ fn a_camera_that_stops_mid_servo_stops_the_arm_with_a_stale_error() {
         done.log
     );
     assert!(gone < Duration::from_secs(2), "the host took {gone:?} to stop");
-    // Stopped from servo speed, the arm comes to rest within a second of the cell's time
-    // (it was still turning at 0.013 rad/s 300 ms after the stop once, on a loaded machine).
+    // Stopped from servo speed, the arm comes to rest within a second of the cell's time.
     // The cell's clock, not the wall's: a loaded machine runs the realtime sim slower than
-    // the wall (in CI once, 0.016 rad/s a wall second later).
+    // the wall. (In CI the joints still turned at 0.016 rad/s after that second: the IK's
+    // posture pull kept them creeping with the tool still. An idle arm no longer pulls.)
     let s = c.state(e2e::T).unwrap();
     assert_eq!(s.mode, ArmMode::Idle, "the arm is not stopped: {s:?}");
     let deadline_ns = s.stamp_ns + 1_000_000_000;
