@@ -83,7 +83,10 @@ fn main() -> anyhow::Result<()> {
 /// processes), then every test of the workspace.
 fn test(extra: &[String]) -> anyhow::Result<()> {
     util::cargo(&["fmt", "--all", "--check"])?;
-    util::cargo(&["build", "--workspace", "--bins"])?;
+    // The binaries in the same build as the tests: one feature resolution for both. Built
+    // alone, without the dev-dependencies' features, they made `cargo test` rebuild zenoh,
+    // burn, tract and wasmtime's WASI a second time (20 more minutes of a cold build here).
+    util::cargo(&["build", "--workspace", "--bins", "--tests", "--examples"])?;
     let mut args: Vec<&str> = vec!["test", "--workspace"];
     if !extra.is_empty() {
         args.push("--");
