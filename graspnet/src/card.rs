@@ -34,6 +34,10 @@ pub struct ModelCard {
     pub meta_cached: Option<bool>,
     /// SHA-256 of the target demonstration, then of each other one used (sorted).
     pub data_fingerprint: Vec<String>,
+    /// The check after training (crate::verify): every training tried, and whether the model
+    /// written passed. Absent on cards written before there was a check, or without it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub check: Option<CheckRecord>,
     /// Largest difference between tract's and burn's maps at export.
     pub export_check_max_diff: f32,
     pub onnx: String,
@@ -41,6 +45,27 @@ pub struct ModelCard {
 }
 
 pub const CARD_VERSION: u32 = 1;
+
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct CheckRecord {
+    /// The model written passed.
+    pub passed: bool,
+    /// Each training in turn, until one passed.
+    pub attempts: Vec<Attempt>,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Attempt {
+    pub seed: u64,
+    pub passed: bool,
+    /// Map cells above the servo's floor where the target is not, and the worst one's score.
+    pub mistakes: usize,
+    pub worst: f32,
+    /// What the check found, in a sentence.
+    pub summary: String,
+}
 
 pub fn paths(dir: &Path, object: &str) -> (PathBuf, PathBuf) {
     (
@@ -55,6 +80,13 @@ pub fn write(dir: &Path, card: &ModelCard, onnx: &[u8]) -> anyhow::Result<()> {
     let (onnx_path, card_path) = paths(dir, &card.object);
     let yaml = serde_yaml::to_string(card)?;
     atomic::write_all(&[(&onnx_path, onnx), (&card_path, yaml.as_bytes())])
+}
+
+/// A model file's short name: the first 12 hex digits of its SHA-256 (what an evaluation
+/// groups one model's episodes by).
+pub fn digest(onnx: &[u8]) -> String {
+    use sha2::Digest as _;
+    crate::demo::hex(&sha2::Sha256::digest(onnx))[..12].to_string()
 }
 
 pub fn read(path: &Path) -> anyhow::Result<ModelCard> {

@@ -26,8 +26,14 @@ pub const STEP: f32 = 10.0;
 pub const FLOOR: f32 = 0.5;
 /// How far past the margins (px, and degrees) a place must lie to count.
 pub const CLEAR: f32 = 8.0;
-/// Training draws around at most this many places, the highest-scoring.
+/// Training draws around at most this many places, the highest-scoring (of the target's
+/// frame, and as many of the other frames).
 pub const KEEP: usize = 256;
+/// The other frames' places are kept over minings, up to this many.
+pub const KEEP_ELSEWHERE: usize = 1024;
+/// Turns the other frames are read at: coarser than the target's own (nine frames, not one),
+/// fine enough that a place found at one is within reach of the draws around it.
+pub const ELSEWHERE_STEP: f32 = 20.0;
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HardNegative {
@@ -63,4 +69,43 @@ pub fn mine(model: &GraspNet, sampler: &Sampler, device: &Device) -> Vec<HardNeg
     let mut found: Vec<HardNegative> = per_turn.into_iter().flatten().collect();
     found.sort_by(|a, b| b.score.total_cmp(&a.score));
     found
+}
+
+/// Hard negatives of the other demonstrations' frames (when the sampler draws negatives from
+/// them, `Sampler::with_table_elsewhere`): every cell above `FLOOR` not near anything of the
+/// target's colour, with the index of its frame among the others, highest score first. These
+/// are what the target's frame cannot show: other blocks' shadows, other strips of the grain,
+/// the bins (crate::verify reads the same places after training).
+pub fn mine_elsewhere(model: &GraspNet, sampler: &Sampler) -> Vec<(usize, HardNegative)> {
+    let flat = model.flat();
+    {
+        let frames: Vec<_> = sampler.elsewhere().collect();
+        let turns = (360.0 / ELSEWHERE_STEP).round() as usize;
+        let jobs: Vec<(usize, f32)> = (0..frames.len())
+            .flat_map(|k| {
+                (0..turns).map(move |t| (k, crate::symmetry::wrap(-180.0 + ELSEWHERE_STEP * t as f32)))
+            })
+            .collect();
+        let per_job: Vec<Vec<(usize, HardNegative)>> = jobs
+            .par_iter()
+            .map(|&(k, angle)| {
+                let (frame, seen) = frames[k];
+                let map = ActivationMap::of_params(&flat, &frame.turned(angle));
+                let mut found = Vec::new();
+                for i in 0..map.height {
+                    for j in 0..map.width {
+                        let score = map.at(i, j);
+                        let centre = frame.point_of_turned(angle, ActivationMap::cell_centre(i, j));
+                        if score > FLOOR && !seen.may_be_target(centre) {
+                            found.push((k, HardNegative { centre, angle, score }));
+                        }
+                    }
+                }
+                found
+            })
+            .collect();
+        let mut found: Vec<(usize, HardNegative)> = per_job.into_iter().flatten().collect();
+        found.sort_by(|a, b| b.1.score.total_cmp(&a.1.score));
+        found
+    }
 }

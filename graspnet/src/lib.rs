@@ -4,11 +4,14 @@
 //! - [`frame`]: frames and rotated crops; [`relight`]: the frame with its light turned;
 //!   [`sampler`]: the training and test samples; [`hard`]: hard negatives mined while training;
 //!   [`sheet`]: a contact sheet of them
+//! - [`seen`]: where a frame shows table, objects, the target's colour
+//! - [`outline`]: whether what lies under the camera has the taught object's outline and colour
 //! - [`symmetry`]: rotations under which the object looks the same
 //! - [`model`]: the network; [`hand_net`], [`hand_conv`], [`step`]: its training step on the
 //!   CPU, by hand; [`train`], [`reptile`]: the recipes
 //! - [`export`]: ONNX with metadata, checked against tract; [`card`]: the model card
 //! - [`eval`]: the paper's evaluation protocol; [`plot`]: curves and activation overlays
+//! - [`verify`]: after training, the model read as the servo reads it on the cell's frames
 //! - [`scene`]: held-out scenes rendered by the simulator, with ground truth
 
 pub mod atomic;
@@ -22,15 +25,18 @@ pub mod hard;
 pub mod lanes;
 pub mod likeness;
 pub mod model;
+pub mod outline;
 pub mod recipe;
 pub mod relight;
 pub mod reptile;
 pub mod sampler;
 pub mod scene;
+pub mod seen;
 pub mod sheet;
 pub mod step;
 pub mod symmetry;
 pub mod train;
+pub mod verify;
 
 /// Goes into cache keys and model metadata: weights from another version are not reused.
 pub const VERSION: &str = env!("CARGO_PKG_VERSION");

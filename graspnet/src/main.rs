@@ -94,6 +94,26 @@ enum Command {
         #[arg(long)]
         out: PathBuf,
     },
+    /// Check an exported model as the servo reads it: its own demonstration turned through
+    /// the rotation search, and every demonstration frame for cells that score above the
+    /// confidence floor on bare table or on other objects (docs/graspnet.md). Exit code 2
+    /// when it fails.
+    Verify {
+        #[arg(long)]
+        demos: PathBuf,
+        #[arg(long)]
+        object: String,
+        /// The exported model (.onnx).
+        #[arg(long)]
+        model: PathBuf,
+        /// Print the verdict as JSON.
+        #[arg(long)]
+        json: bool,
+        /// Write the crops of the worst wrong answer in each frame here (PNG), as the network
+        /// sees them.
+        #[arg(long)]
+        sheet: Option<PathBuf>,
+    },
     /// Time training steps on a fixed batch (what `cargo xtask bench train` compares with PyTorch).
     Bench {
         #[arg(long, default_value_t = 512)]
@@ -163,12 +183,25 @@ enum Command {
         /// (docs/graspnet.md).
         #[arg(long)]
         no_hard_negatives: bool,
+        /// Draw the target's far and hard negatives from its own frame only, and stop at the
+        /// recipe's last iteration, as graspnet did before the check after training
+        /// (docs/graspnet.md).
+        #[arg(long)]
+        own_frame_only: bool,
         /// Where <object>.onnx and <object>.yaml go.
         #[arg(long, default_value = "models")]
         out: PathBuf,
         /// Skip the 10,000-sample test accuracy.
         #[arg(long)]
         no_test: bool,
+        /// Trainings to try (each with its own seed) until one passes the check after
+        /// training (`graspnet verify`); 0: no check.
+        #[arg(long, default_value_t = graspnet::pipeline::Check::DEFAULT.attempts)]
+        attempts: usize,
+        /// When no attempt passes, write the best anyway (its card says it failed) instead of
+        /// refusing.
+        #[arg(long)]
+        keep_failed: bool,
     },
 }
 
@@ -274,9 +307,10 @@ fn main() -> anyhow::Result<()> {
                     step_bar.set_position(iteration as u64);
                     step_bar.set_message(format!("loss {loss:.3}"));
                 }
-                graspnet::eval::EvalProgress::Job(JobProgress::Train(
-                    Progress::Validated { .. } | Progress::Mined(_),
-                )) => {}
+                graspnet::eval::EvalProgress::Job(
+                    JobProgress::Train(Progress::Validated { .. } | Progress::Mined(_))
+                    | JobProgress::Checked { .. },
+                ) => {}
             })?;
             runs_bar.finish();
             step_bar.finish_and_clear();
@@ -387,6 +421,58 @@ fn main() -> anyhow::Result<()> {
             );
             println!("{}", out.display());
         }
+        Command::Verify {
+            demos,
+            object,
+            model,
+            json,
+            sheet,
+        } => {
+            let (target, others) = split(load_all(&demos)?, &object, &demos)?;
+            let onnx = std::fs::read(&model).with_context(|| format!("{}: cannot read", model.display()))?;
+            let export = graspnet::export::read_onnx(&onnx).with_context(|| model.display().to_string())?;
+            let symmetry = graspnet::recipe::symmetry_of(&target, true);
+            let verdict = graspnet::verify::verify(&export.flat, &target, &others, &symmetry);
+            if json {
+                println!("{}", serde_json::to_string(&verdict)?);
+            } else {
+                println!("{object}: {}", verdict.summary(&object));
+                for f in &verdict.found {
+                    println!(
+                        "  own frame turned {:+4.0} deg: {:.2}, {:.1} px and {:.1} deg off{}",
+                        f.turn_deg,
+                        f.score,
+                        f.off_px,
+                        f.off_deg,
+                        if f.right { "" } else { "  WRONG" }
+                    );
+                }
+                for m in &verdict.worst {
+                    println!(
+                        "  {:.2} in {}'s frame at ({:.0}, {:.0}) turned {:+.0} deg: {:?}",
+                        m.score, m.frame, m.at[0], m.at[1], m.turn_deg, m.looks
+                    );
+                }
+            }
+            if let Some(path) = sheet {
+                let frames: Vec<&Demo> = std::iter::once(&target).chain(&others).collect();
+                let places: Vec<_> = verdict
+                    .worst
+                    .iter()
+                    .filter_map(|m| {
+                        let d = frames.iter().find(|d| d.name() == m.frame)?;
+                        Some((&d.frame, (m.at[0], m.at[1]), m.turn_deg))
+                    })
+                    .collect();
+                graspnet::sheet::crops(&places)
+                    .save(&path)
+                    .with_context(|| format!("writing {}", path.display()))?;
+                println!("{}", path.display());
+            }
+            if !verdict.passed() {
+                std::process::exit(2);
+            }
+        }
         Command::Symmetry {
             demos,
             object,
@@ -423,7 +509,8 @@ fn main() -> anyhow::Result<()> {
             let symmetry = graspnet::recipe::symmetry_of(&target, true);
             let frames = others.iter().map(|d| &d.frame).collect();
             let sampler = graspnet::sampler::Sampler::new(&target.frame, frames, symmetry, scheme, seed);
-            let sampler = if relight { sampler.with_relight() } else { sampler };
+            // As training draws them (graspnet::recipe).
+            let sampler = if relight { sampler.with_relight() } else { sampler }.with_table_elsewhere();
             graspnet::sheet::samples(&sampler, count)
                 .save(&out)
                 .with_context(|| format!("writing {}", out.display()))?;
@@ -438,8 +525,11 @@ fn main() -> anyhow::Result<()> {
             no_symmetry,
             relight,
             no_hard_negatives,
+            own_frame_only,
             out,
             no_test,
+            attempts,
+            keep_failed,
         } => {
             let all = load_all(&demos)?;
             let (target, others) = split(all, &object, &demos)?;
@@ -448,6 +538,7 @@ fn main() -> anyhow::Result<()> {
             job.symmetry_aware = !no_symmetry;
             job.relight = relight;
             job.hard_negatives = !no_hard_negatives;
+            job.table_elsewhere = !own_frame_only;
             job.cache_dir = Some(out.join("cache"));
             let stop = interrupt_flag()?;
             let mut bars = graspnet::progress::Bars::new(job.meta.outer_iterations);
@@ -458,6 +549,10 @@ fn main() -> anyhow::Result<()> {
                 graspnet::pipeline::Output {
                     dir: &out,
                     test_accuracy: !no_test,
+                    check: graspnet::pipeline::Check {
+                        attempts,
+                        refuse: !keep_failed,
+                    },
                 },
                 &device,
                 &stop,
@@ -469,9 +564,14 @@ fn main() -> anyhow::Result<()> {
                 .test_accuracy
                 .map_or("not measured".into(), |t| format!("{t:.3}"));
             println!(
-                "{object}: {} recipe, {} iterations in {:.1} s; validation accuracy {:.3}, test accuracy {test}",
-                c.recipe, c.iterations, c.wall_time_s, c.validation_accuracy
+                "{object}: {} recipe, seed {}, {} iterations in {:.1} s; validation accuracy {:.3}, test accuracy {test}",
+                c.recipe, c.seed, c.iterations, c.wall_time_s, c.validation_accuracy
             );
+            if let Some(check) = &c.check {
+                for a in &check.attempts {
+                    println!("  check, seed {}: {}", a.seed, a.summary);
+                }
+            }
             let (onnx, card) = graspnet::card::paths(&out, &object);
             println!("model: {}\ncard:  {}", onnx.display(), card.display());
         }

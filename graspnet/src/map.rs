@@ -23,14 +23,10 @@ pub struct Peak {
 impl ActivationMap {
     /// GraspNet's map of a whole frame.
     pub fn of(model: &GraspNet, frame: &Frame, device: &Device) -> Self {
-        let input: Vec<f32> = frame.data.iter().map(|v| (v - PIXEL_MEAN) / PIXEL_STD).collect();
-        let sigmoid = |z: f32| 1.0 / (1.0 + (-z).exp());
         if *device == Device::flex() {
-            let (height, width, logits) =
-                crate::hand_net::map(&model.flat(), &input, frame.height, frame.width, 1);
-            let data = logits.into_iter().map(sigmoid).collect();
-            return Self { width, height, data };
+            return Self::of_params(&model.flat(), frame);
         }
+        let input: Vec<f32> = frame.data.iter().map(|v| (v - PIXEL_MEAN) / PIXEL_STD).collect();
         let device = device.clone().without_autodiff();
         let x = Tensor::<4>::from_data(TensorData::new(input, [1, 3, frame.height, frame.width]), &device);
         let data = crate::model::to_vec(burn::tensor::activation::sigmoid(model.valid().forward(x)));
@@ -39,6 +35,15 @@ impl ActivationMap {
             height: map_size(frame.height),
             data,
         }
+    }
+
+    /// The map of a whole frame under GraspNet's parameters `flat`, on the CPU.
+    pub fn of_params(flat: &[f32], frame: &Frame) -> Self {
+        let input: Vec<f32> = frame.data.iter().map(|v| (v - PIXEL_MEAN) / PIXEL_STD).collect();
+        let sigmoid = |z: f32| 1.0 / (1.0 + (-z).exp());
+        let (height, width, logits) = crate::hand_net::map(flat, &input, frame.height, frame.width, 1);
+        let data = logits.into_iter().map(sigmoid).collect();
+        Self { width, height, data }
     }
 
     pub fn at(&self, i: usize, j: usize) -> f32 {

@@ -2,6 +2,7 @@
 //! `graspnet train` do.
 
 use crate::card::{self, CARD_VERSION, ModelCard};
+use crate::card::{Attempt, CheckRecord};
 use crate::demo::Demo;
 use crate::export::{export_checked, geometry_metadata};
 use crate::model::CROP;
@@ -25,13 +26,42 @@ pub fn test_accuracy(outcome: &Outcome, target: &Demo, others: &[Demo], seed: u6
     accuracy(&outcome.model, &test, Stream::Test, 10_000, device)
 }
 
-/// Where a trained model goes, and whether to measure its test accuracy on the way.
+/// Where a trained model goes, whether to measure its test accuracy on the way, and how it is
+/// checked before it is written.
 #[derive(Debug, Clone, Copy)]
 pub struct Output<'a> {
     pub dir: &'a Path,
     /// The paper's 10,000-sample test accuracy, on the model card (a few seconds).
     pub test_accuracy: bool,
+    pub check: Check,
 }
+
+/// The check after training (crate::verify): a model that answers on bare table or on
+/// another object is trained again with another seed, and after the last attempt refused.
+#[derive(Debug, Clone, Copy)]
+pub struct Check {
+    /// Trainings to try until one passes; 0: none is checked.
+    pub attempts: usize,
+    /// When none passes: an error and nothing written (true), or the best written with its
+    /// card saying it failed (false: research, the paper's protocol).
+    pub refuse: bool,
+}
+
+impl Check {
+    /// What the train skill does: up to three trainings, then refuse.
+    pub const DEFAULT: Check = Check {
+        attempts: 3,
+        refuse: true,
+    };
+    pub const OFF: Check = Check {
+        attempts: 0,
+        refuse: false,
+    };
+}
+
+/// Attempt `k` trains with seed `seed + k * RETRY_SEED_STRIDE`: other draws than any seed a
+/// user is likely to give, so that seed 0's second attempt is not seed 1's first.
+pub const RETRY_SEED_STRIDE: u64 = 1_000_000;
 
 pub struct Written {
     pub outcome: Outcome,
@@ -49,7 +79,8 @@ pub fn train_and_export(
     stop: &AtomicBool,
     observe: &mut dyn FnMut(JobProgress),
 ) -> anyhow::Result<Written> {
-    let outcome = recipe::run(job, target, others, device, stop, observe)?;
+    let (outcome, check, seed) = train_checked(job, target, others, output.check, device, stop, observe)?;
+    let job = &Job { seed, ..job.clone() };
     let test_accuracy = output
         .test_accuracy
         .then(|| test_accuracy(&outcome, target, others, job.seed, device));
@@ -111,6 +142,7 @@ pub fn train_and_export(
         rotation_invariant: outcome.symmetry.invariant,
         hard_negatives: outcome.mined.clone(),
         meta_cached: outcome.meta_cached,
+        check,
         data_fingerprint: prints,
         export_check_max_diff: diff,
         onnx: format!("{}.onnx", target.name()),
@@ -118,4 +150,88 @@ pub fn train_and_export(
     };
     card::write(output.dir, &card, &onnx)?;
     Ok(Written { outcome, card })
+}
+
+/// Trains, checks, and trains again with the next seed while the check fails: the outcome to
+/// write, its check and its seed. Refuses, when told to, once every attempt has failed.
+fn train_checked(
+    job: &Job,
+    target: &Demo,
+    others: &[Demo],
+    check: Check,
+    device: &Device,
+    stop: &AtomicBool,
+    observe: &mut dyn FnMut(JobProgress),
+) -> anyhow::Result<(Outcome, Option<CheckRecord>, u64)> {
+    if check.attempts == 0 {
+        return Ok((
+            recipe::run(job, target, others, device, stop, observe)?,
+            None,
+            job.seed,
+        ));
+    }
+    let mut attempts: Vec<Attempt> = Vec::new();
+    let mut best: Option<(Outcome, u64)> = None;
+    for k in 0..check.attempts {
+        let seed = job.seed + k as u64 * RETRY_SEED_STRIDE;
+        let outcome = recipe::run(
+            &Job { seed, ..job.clone() },
+            target,
+            others,
+            device,
+            stop,
+            observe,
+        )?;
+        let verdict = crate::verify::verify(&outcome.model.flat(), target, others, &outcome.symmetry);
+        let attempt = Attempt {
+            seed,
+            passed: verdict.passed(),
+            mistakes: verdict.mistakes,
+            worst: verdict.worst_score(),
+            summary: verdict.summary(target.name()),
+        };
+        observe(JobProgress::Checked {
+            attempt: k + 1,
+            seed,
+            passed: attempt.passed,
+            mistakes: attempt.mistakes,
+            worst: attempt.worst,
+        });
+        // The best so far: a pass, else the fewest wrong cells, then the lowest worst score.
+        let rank = |a: &Attempt| (!a.passed, a.mistakes, a.worst);
+        let better = attempts
+            .iter()
+            .all(|a| rank(&attempt).partial_cmp(&rank(a)) == Some(std::cmp::Ordering::Less));
+        let passed = attempt.passed;
+        attempts.push(attempt);
+        if better {
+            best = Some((outcome, seed));
+        }
+        if passed {
+            break;
+        }
+    }
+    let (outcome, seed) = best.expect("at least one attempt");
+    let record = CheckRecord {
+        passed: attempts.iter().any(|a| a.passed),
+        attempts,
+    };
+    if !record.passed && check.refuse {
+        let seeds: Vec<String> = record.attempts.iter().map(|a| a.seed.to_string()).collect();
+        let best = record
+            .attempts
+            .iter()
+            .find(|a| a.seed == seed)
+            .expect("the best is one of them");
+        anyhow::bail!(
+            "{}: refused after {} trainings (seeds {}): none finds its target and nothing else on the cell's frames; the best {}. \
+             Nothing was written, so no pick uses it. Teach the object again (a demonstration whose frame shows more of the table \
+             around it helps), or check it with `graspnet verify`",
+            target.name(),
+            record.attempts.len(),
+            seeds.join(", "),
+            best.summary
+        );
+    }
+    Ok((outcome, Some(record), seed))
 }

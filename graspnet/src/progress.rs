@@ -51,9 +51,21 @@ impl Bars {
             }
             JobProgress::Train(Progress::Validated { accuracy, .. }) => self.accuracy = accuracy,
             JobProgress::Train(Progress::Mined(m)) => self.train.println(format!(
-                "   hard negatives at iteration {}: {} places, the highest {:.2}",
-                m.iteration, m.places, m.top
+                "   hard negatives at iteration {}: {} places, the highest {:.2}; {} in the other frames, the highest {:.2}",
+                m.iteration, m.places, m.top, m.elsewhere, m.elsewhere_top
             )),
+            JobProgress::Checked {
+                attempt,
+                seed,
+                passed,
+                mistakes,
+                worst,
+            } => self.train.println(match passed {
+                true => format!("   checked (attempt {attempt}, seed {seed}): finds its target and nothing else"),
+                false => format!(
+                    "   checked (attempt {attempt}, seed {seed}): FAILED, {mistakes} wrong cells, the worst {worst:.2}"
+                ),
+            }),
         }
     }
 

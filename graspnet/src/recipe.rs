@@ -48,6 +48,10 @@ pub struct Job {
     /// Training samples near the target drawn with the light turned too (crate::relight;
     /// beyond the paper; off by default). Reptile's meta-training never draws them.
     pub relight: bool,
+    /// Negatives from the other demonstrations' frames too, away from the target's colour:
+    /// far ones, and hard ones mined there; and training on while the model fails the check
+    /// after training (crate::sampler, crate::train; beyond the paper; on by default).
+    pub table_elsewhere: bool,
     /// Mine hard negatives on the target's frame while training (crate::hard; beyond the
     /// paper; on by default: it took the orange cross from 14 to 39 right first answers of 40
     /// held-out scenes, docs/graspnet.md).
@@ -66,6 +70,7 @@ impl Job {
             symmetry_aware: true,
             relight: false,
             hard_negatives: true,
+            table_elsewhere: true,
             meta: ReptileOptions::paper(),
             cache_dir: None,
         }
@@ -90,11 +95,23 @@ pub struct Outcome {
 pub enum JobProgress {
     Meta(reptile::MetaProgress),
     Train(Progress),
+    /// A trained model checked (crate::verify; crate::pipeline): which attempt, whether it
+    /// passed, how many wrong cells and the worst one's score.
+    Checked {
+        attempt: usize,
+        seed: u64,
+        passed: bool,
+        mistakes: usize,
+        worst: f32,
+    },
 }
 
 /// How often training mines hard negatives: three times in the 512 iterations of single and
 /// multi, once in Reptile's 200.
 pub const HARD_EVERY: usize = 128;
+/// How many times training goes on by `HARD_EVERY` iterations while its model fails the check
+/// after training (crate::verify): a model's false answers come and go as it trains.
+pub const POLISH_ROUNDS: usize = 3;
 
 pub fn symmetry_of(demo: &Demo, aware: bool) -> Symmetry {
     if aware {
@@ -147,6 +164,11 @@ pub fn run(
     } else {
         sampler
     };
+    let sampler = if job.table_elsewhere {
+        sampler.with_table_elsewhere()
+    } else {
+        sampler
+    };
     let validation = Sampler::new(
         &target.frame,
         other_frames,
@@ -171,6 +193,11 @@ pub fn run(
     }
     if job.hard_negatives {
         opts.mine_every = Some(HARD_EVERY);
+        // Polishing trains the other frames' mistakes away: without their negatives it
+        // would only go on as before.
+        if job.table_elsewhere {
+            opts.polish_rounds = POLISH_ROUNDS;
+        }
     }
     let trained = train(device, model, &sampler, &validation, &opts, stop, &mut |p| {
         observe(JobProgress::Train(p))
@@ -181,7 +208,7 @@ pub fn run(
         curve: trained.curve,
         mined: trained.mined,
         symmetry,
-        iterations: opts.iterations,
+        iterations: trained.iterations,
         wall_s: start.elapsed().as_secs_f64(),
         meta_cached,
     })

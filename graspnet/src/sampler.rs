@@ -20,6 +20,15 @@
 //!   the part-trained network answers "target" on its own frame against these labels,
 //!   `HARD_SHARE` of the target's training negatives are drawn around those places (within
 //!   `HARD_JITTER` px and degrees), still subject to the margins above;
+//! - with `with_table_elsewhere` (beyond the paper; on in training by default): `ELSEWHERE_SHARE`
+//!   of the far negatives are cut from the other demonstrations' frames instead, anywhere but
+//!   near something of the target's colour (crate::seen: where the target may lie in them).
+//!   The target's frame shows a few hand-widths of the table; a pick's first view shows up to
+//!   8 cm more of it in any direction, which only the other frames show, and a model that had
+//!   never been told that their grain is not the target took a strip of it for the orange
+//!   cross in every pick (docs/evaluation.md);
+//!   Hard negatives are mined on those frames too (`set_hard_elsewhere`): the part-trained
+//!   network's answers there on other blocks' shadows and strips of grain;
 //! - every sample: brightness and contrast factors uniform in [0.5, 1.5];
 //! - with `with_relight` (an option, off by default: it did not pay on held-out scenes,
 //!   docs/graspnet.md), training samples of the target near its centre (positives, near
@@ -34,6 +43,7 @@
 use crate::frame::{Frame, brightness_contrast, crop_into};
 use crate::model::{CROP, PIXEL_MEAN, PIXEL_STD};
 use crate::relight::Relight;
+use crate::seen::Seen;
 use crate::symmetry::Symmetry;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -71,6 +81,8 @@ pub const LIGHT_TURN: f32 = 60.0;
 /// are any, and how far around them (px on each axis, and degrees).
 pub const HARD_SHARE: f32 = 0.3;
 pub const HARD_JITTER: f32 = 4.0;
+/// The share of the far negatives cut from other demonstrations' frames (`with_table_elsewhere`).
+pub const ELSEWHERE_SHARE: f32 = 0.5;
 pub const BRIGHTNESS: (f32, f32) = (0.5, 1.5);
 pub const CONTRAST: (f32, f32) = (0.5, 1.5);
 
@@ -139,6 +151,12 @@ pub struct Sampler<'a> {
     /// Mined hard negatives of the target's frame: (centre, angle). Set between training
     /// phases, never while batches are drawn, so samples stay a function of (seed, index).
     hard: RwLock<Arc<[Place]>>,
+    /// Mined hard negatives of the other frames (`with_table_elsewhere`): (which other frame,
+    /// place).
+    hard_elsewhere: RwLock<Arc<[(usize, Place)]>>,
+    /// Where each other frame may show the target (`with_table_elsewhere`; empty: far
+    /// negatives come from the target's frame only).
+    elsewhere: Vec<Seen>,
 }
 
 fn uniform(rng: &mut ChaCha8Rng, (lo, hi): (f32, f32)) -> f32 {
@@ -170,12 +188,36 @@ impl<'a> Sampler<'a> {
             seed,
             others_cdf,
             hard: RwLock::new(Arc::from([])),
+            hard_elsewhere: RwLock::new(Arc::from([])),
+            elsewhere: Vec::new(),
         }
+    }
+
+    /// Far negatives from the other demonstrations' frames too, away from anything of the
+    /// target's colour in them (the multi scheme only: single sees the target's frame alone).
+    pub fn with_table_elsewhere(mut self) -> Self {
+        if self.scheme == Scheme::Multi {
+            let colour = crate::likeness::object_chroma(self.target);
+            self.elsewhere = self.others.par_iter().map(|f| Seen::of(f, colour)).collect();
+        }
+        self
     }
 
     /// From now on, training negatives are drawn around these places too (crate::hard).
     pub fn set_hard(&self, places: Vec<Place>) {
         *self.hard.write().expect("not poisoned") = Arc::from(places);
+    }
+
+    /// And around these places of the other frames (index into the others, place); half the
+    /// hard draws when there are both.
+    pub fn set_hard_elsewhere(&self, places: Vec<(usize, Place)>) {
+        *self.hard_elsewhere.write().expect("not poisoned") = Arc::from(places);
+    }
+
+    /// The other demonstrations' frames, each with what it shows where, when far negatives
+    /// come from them too (`with_table_elsewhere`; empty otherwise).
+    pub fn elsewhere(&self) -> impl Iterator<Item = (&Frame, &Seen)> {
+        self.others.iter().copied().zip(&self.elsewhere)
     }
 
     /// Whether a crop of the target's frame at `at` turned `angle` is a negative by the
@@ -274,13 +316,32 @@ impl<'a> Sampler<'a> {
             }
             pick = (pick - OTHER_SHARE) / (1.0 - OTHER_SHARE);
         }
-        let hard = match stream {
-            Stream::Train => self.hard.read().expect("not poisoned").clone(),
-            _ => Arc::from([]),
+        let (hard, elsewhere) = match stream {
+            Stream::Train => (
+                self.hard.read().expect("not poisoned").clone(),
+                self.hard_elsewhere.read().expect("not poisoned").clone(),
+            ),
+            _ => (Arc::from([]), Arc::from([])),
         };
-        if !hard.is_empty() {
+        if !hard.is_empty() || !elsewhere.is_empty() {
             // Decided by the same draw as the kind, so that without hard negatives the samples
             // are as they were.
+            let other_frame = match (hard.is_empty(), elsewhere.is_empty()) {
+                (false, false) => pick < HARD_SHARE && rng.random::<bool>(),
+                (own_empty, _) => own_empty,
+            };
+            if pick < HARD_SHARE && other_frame {
+                let (k, (c, a)) = elsewhere[rng.random_range(0..elsewhere.len())];
+                let j = (-HARD_JITTER, HARD_JITTER);
+                // The place itself is clear of the target's colour; a jittered one nearly
+                // always is.
+                let at = (0..16)
+                    .map(|_| (c.0 + uniform(&mut rng, j), c.1 + uniform(&mut rng, j)))
+                    .find(|at| !self.elsewhere[k].may_be_target(*at))
+                    .unwrap_or(c);
+                let angle = crate::symmetry::wrap(a + uniform(&mut rng, j));
+                return spec(Kind::Hard, k + 1, at, angle);
+            }
             if pick < HARD_SHARE {
                 let (c, a) = hard[rng.random_range(0..hard.len())];
                 let j = (-HARD_JITTER, HARD_JITTER);
@@ -302,6 +363,19 @@ impl<'a> Sampler<'a> {
         if self.symmetry.invariant && pick >= 0.70 {
             // Turning tells nothing for this object: no rotation negatives, near misses instead.
             pick = 0.5;
+        }
+        if pick < 0.35 && !self.elsewhere.is_empty() && rng.random::<f32>() < ELSEWHERE_SHARE {
+            let k = rng.random_range(0..self.elsewhere.len());
+            let frame = self.others[k];
+            loop {
+                let at = (
+                    uniform(&mut rng, (0.0, frame.width as f32 - 1.0)),
+                    uniform(&mut rng, (0.0, frame.height as f32 - 1.0)),
+                );
+                if !self.elsewhere[k].may_be_target(at) {
+                    return spec(Kind::Far, k + 1, at, any_turn(&mut rng));
+                }
+            }
         }
         loop {
             let (kind, at, angle) = if pick < 0.35 {

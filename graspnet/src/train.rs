@@ -20,6 +20,9 @@ pub struct TrainOptions {
     /// Mine hard negatives on the target's frame every this many iterations (crate::hard;
     /// beyond the paper), and draw training negatives around them from then on.
     pub mine_every: Option<usize>,
+    /// With mining: after the last iteration, while the model still fails the check
+    /// (crate::verify), mine and train `mine_every` iterations more, at most this many times.
+    pub polish_rounds: usize,
 }
 
 impl TrainOptions {
@@ -32,6 +35,7 @@ impl TrainOptions {
             beta1: 0.9,
             validate_every: 32,
             mine_every: None,
+            polish_rounds: 0,
         }
     }
 }
@@ -42,12 +46,17 @@ pub struct CurvePoint {
     pub accuracy: f64,
 }
 
-/// One mining of hard negatives (crate::hard): when, how many places, the highest score.
+/// One mining of hard negatives (crate::hard): when, how many places of the target's frame
+/// and the highest score, and the same for the other frames.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Mining {
     pub iteration: usize,
     pub places: usize,
     pub top: f32,
+    #[serde(default)]
+    pub elsewhere: usize,
+    #[serde(default)]
+    pub elsewhere_top: f32,
 }
 
 /// What happens while training, for progress bars.
@@ -76,10 +85,15 @@ pub enum TrainError {
 
 pub struct Trained {
     pub model: GraspNet,
+    /// Iterations trained: the recipe's, and any polishing after them.
+    pub iterations: usize,
     pub curve: Vec<CurvePoint>,
     pub mined: Vec<Mining>,
     pub final_loss: f32,
 }
+
+/// The learning rate while polishing, against the recipe's.
+const POLISH_LR: f64 = 0.3;
 
 /// Crops evaluated at a time on a device other than the CPU.
 const CHUNK: usize = 64;
@@ -147,6 +161,49 @@ impl Drawn {
     }
 }
 
+/// Mines the model's mistakes on the target's frame and the other frames, and has the sampler
+/// draw negatives around them from now on.
+fn mine(
+    model: &GraspNet,
+    sampler: &Sampler,
+    device: &Device,
+    iteration: usize,
+    kept: &mut Vec<(usize, crate::sampler::Place)>,
+) -> Mining {
+    let hard = crate::hard::mine(model, sampler, device);
+    let elsewhere = crate::hard::mine_elsewhere(model, sampler);
+    // The network's mistakes now, not every one it ever made: kept, the places of the first
+    // mining made the red cube's model miss the cube in 22 of 40 held-out scenes
+    // (docs/graspnet.md).
+    let keep = hard.iter().take(crate::hard::KEEP);
+    sampler.set_hard(keep.map(|h| (h.centre, h.angle)).collect());
+    // The other frames' mistakes, though, are kept from mining to mining (the newest first,
+    // up to `KEEP_ELSEWHERE`): far from the target, they crowd out nothing near it, and
+    // without them a model's false answers there came back as it trained on.
+    let new: Vec<_> = elsewhere
+        .iter()
+        .take(crate::hard::KEEP)
+        .map(|(k, h)| (*k, (h.centre, h.angle)))
+        .collect();
+    kept.splice(0..0, new);
+    kept.truncate(crate::hard::KEEP_ELSEWHERE);
+    sampler.set_hard_elsewhere(kept.clone());
+    Mining {
+        iteration,
+        places: hard.len(),
+        top: hard.first().map_or(0.0, |h| h.score),
+        elsewhere: elsewhere.len(),
+        elsewhere_top: elsewhere.first().map_or(0.0, |h| h.1.score),
+    }
+}
+
+/// Whether the model passes the check after training (crate::verify) on the frames it learns
+/// from (the single recipe: its own only).
+fn passes(model: &GraspNet, sampler: &Sampler) -> bool {
+    let others: Vec<(&str, &crate::frame::Frame)> = sampler.elsewhere().map(|(f, _)| ("", f)).collect();
+    crate::verify::verify_frames(&model.flat(), ("", sampler.target()), &others, sampler.symmetry()).passed()
+}
+
 /// Trains `model` on `sampler`'s training stream, validating on `validation` (the multi scheme,
 /// 200 + 200 samples).
 pub fn train(
@@ -173,26 +230,19 @@ pub fn train(
     // Phases between minings: each draws its batches one ahead on another thread, and the
     // sampler's hard negatives change only between phases, so samples stay deterministic.
     let mut first = 0;
-    while first < opts.iterations {
+    let mut end = opts.iterations;
+    let mut polished = 0;
+    let mut kept = Vec::new();
+    while first < end {
         let last = match opts.mine_every {
             Some(every) if first > 0 => {
-                let hard = crate::hard::mine(&model, sampler, device);
-                let m = Mining {
-                    iteration: first,
-                    places: hard.len(),
-                    top: hard.first().map_or(0.0, |h| h.score),
-                };
+                let m = mine(&model, sampler, device, first, &mut kept);
                 mined.push(m);
                 observe(Progress::Mined(m));
-                // The network's mistakes now, not every one it ever made: kept, the places of
-                // the first mining made the red cube's model miss the cube in 22 of 40
-                // held-out scenes (docs/graspnet.md).
-                let keep = hard.iter().take(crate::hard::KEEP);
-                sampler.set_hard(keep.map(|h| (h.centre, h.angle)).collect());
-                (first + every).min(opts.iterations)
+                (first + every).min(end)
             }
-            Some(every) => every.min(opts.iterations),
-            None => opts.iterations,
+            Some(every) => every.min(end),
+            None => end,
         };
         model = std::thread::scope(|scope| {
             let mut model = model;
@@ -217,14 +267,20 @@ pub fn train(
                         loss: value,
                     });
                 }
-                model = optim.step(opts.lr, model, grads);
+                // Past the recipe's iterations, polishing: smaller steps, so that fixing one
+                // false answer does not make the next.
+                let lr = match it < opts.iterations {
+                    true => opts.lr,
+                    false => opts.lr * POLISH_LR,
+                };
+                model = optim.step(lr, model, grads);
                 final_loss = value;
                 observe(Progress::Step {
                     iteration: it + 1,
-                    of: opts.iterations,
+                    of: end,
                     loss: value,
                 });
-                if (it + 1) % opts.validate_every == 0 || it + 1 == opts.iterations {
+                if (it + 1) % opts.validate_every == 0 || it + 1 == end {
                     let a = validation.accuracy(&model, device);
                     curve.push(CurvePoint {
                         iteration: it + 1,
@@ -239,11 +295,23 @@ pub fn train(
             Ok(model)
         })?;
         first = last;
+        if let Some(every) = opts.mine_every
+            && first == end
+            && polished < opts.polish_rounds
+            && !passes(&model, sampler)
+        {
+            // The model as it would be written still answers where it must not: its
+            // mistakes are mined at the next phase's start, and it trains on them.
+            end += every;
+            polished += 1;
+        }
     }
     // The caller's sampler is left as it came.
     sampler.set_hard(Vec::new());
+    sampler.set_hard_elsewhere(Vec::new());
     Ok(Trained {
         model,
+        iterations: end,
         curve,
         mined,
         final_loss,

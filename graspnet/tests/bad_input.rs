@@ -5,7 +5,7 @@ mod common;
 
 use burn::prelude::*;
 use graspnet::demo::{Demo, load_all};
-use graspnet::pipeline::{Output, train_and_export};
+use graspnet::pipeline::{Check, Output, train_and_export};
 use graspnet::recipe::{Job, Recipe};
 use std::path::{Path, PathBuf};
 
@@ -86,6 +86,7 @@ fn recipes_that_need_other_demonstrations_refuse_without_them_and_write_nothing(
             Output {
                 dir: &out,
                 test_accuracy: false,
+                check: Check::OFF,
             },
             &device,
             &common::no_stop(),
@@ -120,6 +121,7 @@ fn an_unwritable_destination_fails_naming_it_and_leaves_no_partial_model() {
         Output {
             dir: &blocker.join("inner"),
             test_accuracy: false,
+            check: Check::OFF,
         },
         &device,
         &common::no_stop(),

@@ -10,7 +10,7 @@ mod common;
 use burn::prelude::Device;
 use common::*;
 use graspnet::demo::load_all;
-use graspnet::pipeline::{Output, train_and_export};
+use graspnet::pipeline::{Check, Output, train_and_export};
 use graspnet::recipe::{Job, Recipe};
 use plugin_runtime::Limits;
 use std::sync::OnceLock;
@@ -45,6 +45,7 @@ fn train() -> Vec<u8> {
     let output = Output {
         dir: &out,
         test_accuracy: false,
+        check: Check::OFF,
     };
     let written = train_and_export(
         &job,

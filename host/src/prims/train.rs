@@ -29,11 +29,14 @@ pub fn train_model(ctx: &mut Ctx, args: &Args) -> anyhow::Result<Option<Value>> 
         .map(|n| n.max(1) as usize)
         .or(ctx.options.train_iterations);
     job.cache_dir = Some(ctx.workspace.join("cache").join("reptile"));
-    let others = if recipe == Recipe::Single { vec![] } else { others };
     ctx.report.log(format!(
-        "  training {object}: {} recipe, {} other demonstrations",
+        "  training {object}: {} recipe, {} other demonstrations{}",
         recipe.name(),
-        others.len()
+        others.len(),
+        match recipe {
+            Recipe::Single => " (for validation and the check only)",
+            _ => "",
+        }
     ));
     let device = burn::prelude::Device::flex().autodiff();
     let mut bars = graspnet::progress::Bars::new(job.meta.outer_iterations);
@@ -60,6 +63,7 @@ pub fn train_model(ctx: &mut Ctx, args: &Args) -> anyhow::Result<Option<Value>> 
         graspnet::pipeline::Output {
             dir: &out,
             test_accuracy: false,
+            check: graspnet::pipeline::Check::DEFAULT,
         },
         &device,
         &ctx.stop,
@@ -73,6 +77,10 @@ pub fn train_model(ctx: &mut Ctx, args: &Args) -> anyhow::Result<Option<Value>> 
     camera?;
     bars.finish();
     let c = &written.card;
+    for a in c.check.iter().flat_map(|c| &c.attempts) {
+        ctx.report
+            .log(format!("  checked, seed {}: {}", a.seed, a.summary));
+    }
     let (onnx, _) = graspnet::card::paths(&out, object);
     ctx.report.log(format!(
         "  {object}: {} iterations in {:.1} s, validation accuracy {:.3}{}",
