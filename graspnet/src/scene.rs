@@ -9,6 +9,12 @@ use std::path::Path;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Scene {
+    /// The scene's seed (its split: docs/evaluation.md) and the `sim_shuffle` seed of its
+    /// layout; absent in scenes recorded before they were kept.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub seed: Option<u64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub layout_seed: Option<u64>,
     /// The frame's file, beside scenes.yaml.
     pub frame: String,
     /// Where a plugin should point, pixels: the demonstration's image centre carried along

@@ -1,5 +1,6 @@
 //! The `cellhost eval` subcommands.
 
+use super::split::Split;
 use super::{detect, episodes, scenes};
 use crate::layout::Shuffle;
 use anyhow::Context;
@@ -19,11 +20,16 @@ pub enum EvalCommand {
         workspace: PathBuf,
         #[arg(long)]
         object: String,
-        /// Seeds first..first+count (the layouts `sim_shuffle` draws for those seeds).
+        /// Seeds first..first+count of the split (the layouts `sim_shuffle` draws for them, as
+        /// an episode of the same seed draws).
         #[arg(long, default_value_t = 20)]
         count: u64,
         #[arg(long, default_value_t = 0)]
         first_seed: u64,
+        /// Which layouts: `dev` (seeds 0-499) or `report` (500-999, for the published figures
+        /// only; docs/evaluation.md).
+        #[arg(long, value_enum, default_value = "dev")]
+        split: Split,
         #[arg(long, default_value_t = 0.08)]
         offset_m: f64,
         #[arg(long, default_value_t = 45.0)]
@@ -49,8 +55,13 @@ pub enum EvalCommand {
         objects: Vec<String>,
         #[arg(long, default_value_t = 20)]
         episodes: u64,
+        /// The first seed, counted from the split's start.
         #[arg(long, default_value_t = 0)]
         first_seed: u64,
+        /// Which layouts: `dev` (seeds 0-499) or `report` (500-999, for the published figures
+        /// only; docs/evaluation.md).
+        #[arg(long, value_enum, default_value = "dev")]
+        split: Split,
         #[arg(long, default_value = "vision-grasp")]
         plugin: String,
         /// The plugin's settings for every pick (YAML), e.g. `{rotation_max_deg: 0}`: no
@@ -71,6 +82,23 @@ pub enum EvalCommand {
         cell: PathBuf,
         #[arg(long)]
         connect: Vec<String>,
+    },
+    /// The evaluation's report from its compact record: tables (markdown) and pictures,
+    /// every figure recomputed from the record alone. With --run, the record is first
+    /// gathered from a run folder of `cargo xtask eval`.
+    Report {
+        /// A run folder of `cargo xtask eval`: gathered into --records first.
+        #[arg(long)]
+        run: Option<PathBuf>,
+        /// The compact record, JSON lines (docs/evaluation/*.jsonl).
+        #[arg(long)]
+        records: PathBuf,
+        /// Where summary.md and the pictures go.
+        #[arg(long)]
+        out: PathBuf,
+        /// The pictures' file-name prefix.
+        #[arg(long, default_value = "eval")]
+        prefix: String,
     },
     /// A plugin's first answer on each scene of a folder: right or wrong, and by how much.
     Detect {
@@ -98,6 +126,7 @@ pub fn run(cmd: EvalCommand) -> anyhow::Result<bool> {
             object,
             count,
             first_seed,
+            split,
             offset_m,
             turn_deg,
             others,
@@ -105,6 +134,7 @@ pub fn run(cmd: EvalCommand) -> anyhow::Result<bool> {
             cell,
             connect,
         } => {
+            let seeds = split.take(first_seed, count)?;
             let config = CellConfig::load(&cell)?;
             let demo = Demo::load(&workspace.join("demos").join(&object))?;
             let c = cell_client::Cell::connect(&config, &crate::run::endpoints(&config, &connect))?;
@@ -115,9 +145,9 @@ pub fn run(cmd: EvalCommand) -> anyhow::Result<bool> {
                 offset_m,
                 turn_deg,
                 others,
-                seed: first_seed,
+                seed: seeds.start,
             };
-            let s = scenes::record(&c, &config, &demo, shuffle, first_seed..first_seed + count, &out)?;
+            let s = scenes::record(&c, &config, &demo, shuffle, seeds, &out)?;
             println!("{} scenes of {object} in {}", s.len(), out.display());
             Ok(true)
         }
@@ -126,6 +156,7 @@ pub fn run(cmd: EvalCommand) -> anyhow::Result<bool> {
             objects,
             episodes,
             first_seed,
+            split,
             plugin,
             plugin_config,
             offset_m,
@@ -149,7 +180,7 @@ pub fn run(cmd: EvalCommand) -> anyhow::Result<bool> {
                 cell_file: cell,
                 workspace,
                 objects,
-                seeds: first_seed..first_seed + episodes,
+                seeds: split.take(first_seed, episodes)?,
                 plugin,
                 plugin_config,
                 offset_m,
@@ -170,6 +201,27 @@ pub fn run(cmd: EvalCommand) -> anyhow::Result<bool> {
             println!("{summary}");
             println!("{}", plan.out.join("episodes.jsonl").display());
             Ok(all.iter().all(|e| e.success))
+        }
+        EvalCommand::Report {
+            run,
+            records,
+            out,
+            prefix,
+        } => {
+            if let Some(run) = run {
+                super::report::write(&records, &super::report::gather(&run)?)?;
+            }
+            let all = super::report::read(&records)?;
+            std::fs::create_dir_all(&out).with_context(|| format!("{}: cannot create", out.display()))?;
+            let mut md = super::report::markdown(&all);
+            for p in super::report::plots(&out, &prefix, &all)? {
+                let name = p.file_name().unwrap_or_default().to_string_lossy().to_string();
+                md += &format!("\n![{name}]({name})\n");
+            }
+            graspnet::atomic::write(&out.join("summary.md"), md.as_bytes())?;
+            println!("{md}");
+            println!("{}", out.join("summary.md").display());
+            Ok(true)
         }
         EvalCommand::Detect {
             scenes,

@@ -63,6 +63,12 @@ pub struct Episode {
     /// whose model is the demonstration's frame.
     #[serde(default)]
     pub recipe: Option<String>,
+    /// The model's training seed and the first 12 hex digits of its ONNX file's SHA-256: one
+    /// model's episodes are a cluster, not independent trials (super::stats::clustered).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub train_seed: Option<u64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub model: Option<String>,
     /// The cell's clock: `lockstep` or `realtime`.
     #[serde(default)]
     pub clock: Option<String>,
@@ -110,11 +116,12 @@ pub fn run(plan: &Plan, stop: &std::sync::atomic::AtomicBool) -> anyhow::Result<
     let jsonl = plan.out.join("episodes.jsonl");
     let mut episodes = load(&jsonl)?;
     let clock = clock_name(&c)?;
-    let recipes: BTreeMap<&str, Option<String>> = plan
+    let models: BTreeMap<&str, Option<Model>> = plan
         .objects
         .iter()
-        .map(|o| (o.as_str(), recipe(plan, o)))
+        .map(|o| (o.as_str(), model(plan, o)))
         .collect();
+    let recipe = |o: &str| models[o].as_ref().map(|m| m.recipe.clone());
     let done: BTreeSet<(String, u64, String)> = episodes
         .iter()
         .map(|e| (e.object.clone(), e.seed, e.variant()))
@@ -124,7 +131,7 @@ pub fn run(plan: &Plan, stop: &std::sync::atomic::AtomicBool) -> anyhow::Result<
         .iter()
         .flat_map(|o| plan.seeds.clone().map(move |s| (o.clone(), s)))
         .filter(|(o, s)| {
-            let variant = variant(&plan.variant(), recipes[o.as_str()].as_deref(), Some(&clock));
+            let variant = variant(&plan.variant(), recipe(o).as_deref(), Some(&clock));
             !done.contains(&(o.clone(), *s, variant))
         })
         .collect();
@@ -141,7 +148,7 @@ pub fn run(plan: &Plan, stop: &std::sync::atomic::AtomicBool) -> anyhow::Result<
             break;
         }
         let what = Variant {
-            recipe: recipes[object.as_str()].clone(),
+            model: models[object.as_str()].clone(),
             clock: clock.clone(),
         };
         let e = episode(plan, &exe, &config, &c, &object, seed, what)?;
@@ -179,7 +186,7 @@ fn truth_after_run(c: &Cell) -> anyhow::Result<cell_protocol::Truth> {
 
 /// What an episode records of its model and cell beside the plan's plugin.
 struct Variant {
-    recipe: Option<String>,
+    model: Option<Model>,
     clock: String,
 }
 
@@ -202,8 +209,8 @@ fn episode(
         .with_context(|| format!("{object} was not taught by the simulator's operator"))?;
     // 2 to 4 others, the look-alike first.
     let others = 2 + (seed % 3) as usize;
-    let index = config.blocks.iter().position(|b| b.id == block.id).unwrap_or(0) as u64;
-    let layout_seed = seed + 1000 * index;
+    let index = config.blocks.iter().position(|b| b.id == block.id).unwrap_or(0);
+    let layout_seed = super::split::layout_seed(index, seed);
     let shuffle = Shuffle {
         offset_m: plan.offset_m,
         turn_deg: plan.turn_deg,
@@ -305,7 +312,9 @@ fn episode(
         seed,
         layout_seed,
         plugin: plan.variant(),
-        recipe: what.recipe,
+        recipe: what.model.as_ref().map(|m| m.recipe.clone()),
+        train_seed: what.model.as_ref().map(|m| m.seed),
+        model: what.model.map(|m| m.digest),
         clock: Some(what.clock),
         moved_m: layout.moved_m[0].hypot(layout.moved_m[1]),
         turned_deg: layout.turned_deg,
@@ -343,13 +352,25 @@ fn variant(plugin: &str, recipe: Option<&str>, clock: Option<&str>) -> String {
     v
 }
 
-/// The recipe on the card of the model a vision-grasp pick loads.
-fn recipe(plan: &Plan, object: &str) -> Option<String> {
+/// The model a vision-grasp pick loads, as its card and file say.
+#[derive(Debug, Clone)]
+struct Model {
+    recipe: String,
+    seed: u64,
+    digest: String,
+}
+
+fn model(plan: &Plan, object: &str) -> Option<Model> {
     if plan.plugin == "template-match" {
         return None;
     }
-    let card = plan.workspace.join("models").join(format!("{object}.yaml"));
-    graspnet::card::read(&card).ok().map(|c| c.recipe)
+    let (onnx, card) = graspnet::card::paths(&plan.workspace.join("models"), object);
+    let card = graspnet::card::read(&card).ok()?;
+    Some(Model {
+        recipe: card.recipe,
+        seed: card.seed,
+        digest: graspnet::card::digest(&std::fs::read(onnx).ok()?),
+    })
 }
 
 fn clock_name(c: &Cell) -> anyhow::Result<String> {
@@ -426,7 +447,7 @@ pub fn summary(episodes: &[Episode]) -> String {
 
 /// The part of a failure message after the step's place, without what every failure says
 /// (the arm was stopped), cut at a word within `SHORT` characters, fit for a table cell.
-fn short(reason: &str) -> String {
+pub fn short(reason: &str) -> String {
     const SHORT: usize = 110;
     let r = reason.rsplit("failed: ").next().unwrap_or(reason);
     let r = r.trim_end_matches("; the arm was stopped").replace('|', "/");

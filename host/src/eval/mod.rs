@@ -6,9 +6,13 @@
 //!   does it point at the block and pick its rotation
 //! - [`episodes`]: grasp-success episodes: shuffle, `cellhost run` a pick, judge by the truth;
 //!   JSON lines (resumable) and a markdown summary with confidence intervals ([`stats`])
+//! - [`report`]: the evaluation's compact raw record, and every figure recomputed from it
+//! - [`split`]: the layouts for developing and the layouts for reporting, never shared
 
 pub mod cli;
 pub mod detect;
 pub mod episodes;
+pub mod report;
 pub mod scenes;
+pub mod split;
 pub mod stats;

@@ -22,7 +22,8 @@ fn truth_of(c: &Cell, id: &str) -> anyhow::Result<ObjectTruth> {
         .with_context(|| format!("the simulator has no {id}"))
 }
 
-/// Places the table for each seed of `seeds` and writes `scene-<seed>.png` and `scenes.yaml`
+/// Places the table for each seed of `seeds` (the layout an episode of the same seed gets,
+/// super::split::layout_seed) and writes `scene-<seed>.png` and `scenes.yaml`
 /// into `out`. The demonstration must have been taught by the simulator's operator (it holds
 /// the block's taught place); the block's image place then is measured, not assumed.
 pub fn record(
@@ -61,8 +62,18 @@ pub fn record(
 
     std::fs::create_dir_all(out).with_context(|| format!("{}: cannot create", out.display()))?;
     let mut scenes = Vec::new();
+    let index = cell.blocks.iter().position(|b| b.id == block.id).unwrap_or(0);
     for seed in seeds {
-        let layout = layout::shuffle(cell, block, taught, Shuffle { seed, ..shuffle })?;
+        let layout_seed = super::split::layout_seed(index, seed);
+        let layout = layout::shuffle(
+            cell,
+            block,
+            taught,
+            Shuffle {
+                seed: layout_seed,
+                ..shuffle
+            },
+        )?;
         let truth = c.sim_place(layout.placements.clone(), T)?;
         let done = c.move_to(hover, None, T)?;
         let frame = c.next_frame_after(done.stamp_ns, T)?;
@@ -73,6 +84,8 @@ pub fn record(
             .save_png(&out.join(&file))
             .with_context(|| format!("{}: cannot write", out.join(&file).display()))?;
         scenes.push(Scene {
+            seed: Some(seed),
+            layout_seed: Some(layout_seed),
             frame: file,
             aim: graspnet::scene::aim(seen.image.pixel, demo_offset, turned),
             block_pixel: seen.image.pixel,
