@@ -3,6 +3,7 @@
 mod bench;
 mod cell;
 mod demo;
+mod eval;
 mod setup;
 mod util;
 
@@ -37,6 +38,11 @@ enum Command {
     /// (graspnet/tests/fixtures/demos) and the plugins' scenes
     /// (host/plugin-runtime/tests/fixtures/scenes).
     Fixtures,
+    /// Measure what a user gets, on the report split's layouts: every block trained with the
+    /// defaults for each training seed, the paper's protocol, held-out scenes, grasp episodes;
+    /// the record in docs/evaluation/<name>.jsonl and the tables in docs/evaluation.md
+    /// (`--quick`: a smoke test, docs untouched).
+    Eval(eval::Options),
     /// Run benchmarks (default: all), print their figures and write each into its section of
     /// docs/benchmarks.md with the date and the machine.
     Bench {
@@ -67,6 +73,10 @@ fn main() -> anyhow::Result<()> {
         Command::Fixtures => {
             setup::run(&root)?;
             cell::record_fixtures(&root)
+        }
+        Command::Eval(o) => {
+            setup::run(&root)?;
+            eval::run(&root, &o)
         }
         Command::Bench {
             which,

@@ -63,3 +63,46 @@ pub fn last_report(dir: &Path) -> anyhow::Result<PathBuf> {
     all.sort();
     all.pop().context("no report folder")
 }
+
+/// The machine, for a measurement's record: CPUs, model and the widest vector instructions.
+pub fn machine() -> String {
+    let cpus = std::thread::available_parallelism().map_or(0, |n| n.get());
+    let info = std::fs::read_to_string("/proc/cpuinfo").unwrap_or_default();
+    let model = info
+        .lines()
+        .find_map(|l| {
+            l.strip_prefix("model name")
+                .map(|m| m.trim_start_matches([' ', '\t', ':']).to_string())
+        })
+        .unwrap_or_else(|| "an unknown CPU".into());
+    let flags: Vec<&str> = info
+        .lines()
+        .find_map(|l| l.strip_prefix("flags").or_else(|| l.strip_prefix("Features")))
+        .map(|f| f.split_whitespace().collect())
+        .unwrap_or_default();
+    let isa = ["avx512f", "avx2", "asimd"]
+        .into_iter()
+        .find(|f| flags.contains(f))
+        .map_or("no vector extensions listed".to_string(), |f| match f {
+            "avx512f" => "AVX-512".into(),
+            "avx2" => "AVX2, no AVX-512".into(),
+            _ => "NEON".into(),
+        });
+    format!("{cpus} CPUs ({model}, {isa})")
+}
+
+/// `text` with the lines between `<!-- {tag} {name} -->` and the next `<!-- /{tag} -->`
+/// replaced by `section`.
+pub fn replace_section(text: &str, tag: &str, name: &str, section: &str) -> anyhow::Result<String> {
+    let open = format!("<!-- {tag} {name} -->\n");
+    let close = format!("<!-- /{tag} -->");
+    let start = text
+        .find(&open)
+        .with_context(|| format!("no `{}` marker", open.trim()))?
+        + open.len();
+    let end = start
+        + text[start..]
+            .find(&close)
+            .with_context(|| format!("`{}` is not closed", open.trim()))?;
+    Ok(format!("{}{section}{}", &text[..start], &text[end..]))
+}

@@ -4,7 +4,7 @@
 //! and the machine. The prose around the sections (what the figures mean) stays as written.
 
 use super::Which;
-use crate::util::output;
+use crate::util::{machine, output, replace_section};
 use anyhow::Context;
 use clap::ValueEnum;
 use std::io::{BufRead, BufReader};
@@ -35,7 +35,7 @@ pub fn run(root: &Path, which: &[Which], seconds: f64, write: bool) -> anyhow::R
             machine(),
             figures
         );
-        std::fs::write(&doc, replace_section(&text, &name, &section)?)?;
+        std::fs::write(&doc, replace_section(&text, "bench", &name, &section)?)?;
         println!("bench: {name} written to {}", doc.display());
     }
     Ok(())
@@ -63,47 +63,18 @@ fn child(name: &str, seconds: f64) -> anyhow::Result<String> {
     Ok(kept)
 }
 
-fn machine() -> String {
-    let cpus = std::thread::available_parallelism().map_or(0, |n| n.get());
-    let model = std::fs::read_to_string("/proc/cpuinfo")
-        .ok()
-        .and_then(|t| {
-            t.lines().find_map(|l| {
-                l.strip_prefix("model name")
-                    .map(|m| m.trim_start_matches([' ', '\t', ':']).to_string())
-            })
-        })
-        .unwrap_or_else(|| "an unknown CPU".into());
-    format!("{cpus} CPUs ({model})")
-}
-
-/// `text` with the lines between `<!-- bench name -->` and the next `<!-- /bench -->`
-/// replaced by `section`.
-fn replace_section(text: &str, name: &str, section: &str) -> anyhow::Result<String> {
-    let open = format!("<!-- bench {name} -->\n");
-    let start = text
-        .find(&open)
-        .with_context(|| format!("docs/benchmarks.md has no `{}` marker", open.trim()))?
-        + open.len();
-    let end = start
-        + text[start..]
-            .find("<!-- /bench -->")
-            .with_context(|| format!("docs/benchmarks.md: `{}` is not closed", open.trim()))?;
-    Ok(format!("{}{section}{}", &text[..start], &text[end..]))
-}
-
 #[cfg(test)]
 mod tests {
-    use super::*;
+    use crate::util::replace_section;
 
     #[test]
     fn a_section_is_replaced_and_the_prose_around_it_kept() {
         let doc = "# B\nprose\n<!-- bench sim -->\nold\nfigures\n<!-- /bench -->\nmore\n<!-- bench train -->\nt\n<!-- /bench -->\n";
-        let new = replace_section(doc, "sim", "new\n").unwrap();
+        let new = replace_section(doc, "bench", "sim", "new\n").unwrap();
         assert_eq!(
             new,
             "# B\nprose\n<!-- bench sim -->\nnew\n<!-- /bench -->\nmore\n<!-- bench train -->\nt\n<!-- /bench -->\n"
         );
-        assert!(replace_section(doc, "perception", "x").is_err());
+        assert!(replace_section(doc, "bench", "perception", "x").is_err());
     }
 }
