@@ -2,7 +2,9 @@ skill: pick
 doc: >
   Pick a taught object wherever it lies (within 8 cm and 45 degrees of where it was taught):
   open, go to the demonstration's hover pose, servo with the vision plugin until aligned,
-  descend to the demonstration's grasp height, close, lift, and check that it is held.
+  check that what lies under the camera has the object's outline and colour, descend to the
+  demonstration's grasp height, close, lift, and check that it is held (as wide as taught, of
+  its colour).
 params:
   object: {type: object, doc: a taught and trained block}
   plugin: {type: enum, values: [vision-grasp, template-match], default: vision-grasp}
@@ -19,6 +21,8 @@ steps:
     with: {pose: "${demo.hover_pose}"}
   - call: servo
     with: {object: "${object}", plugin: "${plugin}", timeout_s: "${timeout_s}", config: "${config}"}
+  - call: check_target
+    with: {object: "${object}"}
   - call: descend
     with: {height: "${demo.grasp_height}"}
   - call: gripper
@@ -26,3 +30,4 @@ steps:
   - call: lift
     with: {by: "${lift_m}"}
   - call: check_holding
+    with: {object: "${object}"}

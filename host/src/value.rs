@@ -208,6 +208,10 @@ impl Args {
         }
     }
 
+    pub fn opt_str(&self, name: &str) -> Option<&str> {
+        self.0.contains_key(name).then(|| self.str(name))
+    }
+
     pub fn pose(&self, name: &str) -> Pose {
         match self.0.get(name) {
             Some(Value::Pose(p)) => *p,

@@ -192,9 +192,15 @@ pub fn all() -> Vec<Signature> {
         ),
         sig(
             "check_holding",
-            "Fail unless the gripper holds something.",
-            vec![],
+            "Fail unless the gripper holds something; with `object`, something as wide as the fingers closed on it when it was taught and of its colour (what fills the in-palm camera).",
+            vec![opt("object", Object, "the object it should be")],
             record(&[("width", Number)]),
+        ),
+        sig(
+            "check_target",
+            "Before a descent: fail unless what lies under the camera has the object's outline and colour as its demonstration shows them (a servo aligned on a look-alike grasps nothing).",
+            vec![p("object", Object, None, "")],
+            record(&[("outline", Number), ("colour_distance", Number)]),
         ),
         sig("wait", "Wait.", vec![p("seconds", Number, None, "")], None),
         sig(

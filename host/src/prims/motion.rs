@@ -102,13 +102,3 @@ pub fn gripper(ctx: &mut Ctx, args: &Args) -> anyhow::Result<Option<Value>> {
         ("holding", Value::Bool(done.holding)),
     ])))
 }
-
-pub fn check_holding(ctx: &mut Ctx) -> anyhow::Result<Option<Value>> {
-    let s = ctx.state_now()?;
-    anyhow::ensure!(
-        s.holding,
-        "not holding anything (the fingers are {:.1} mm apart)",
-        s.gripper_width * 1e3
-    );
-    Ok(Some(record([("width", Value::Num(s.gripper_width))])))
-}
