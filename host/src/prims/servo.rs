@@ -22,6 +22,11 @@ const MAX_SPEED: f64 = 0.05;
 const MAX_YAW_RATE: f64 = 0.4;
 /// The plugin must say aligned on this many frames in a row.
 const ALIGNED_FRAMES: usize = 3;
+/// Before the descent, the peak must have stayed on one spot of the table over this many
+/// frames (the last ones the target was seen in), to within `STABLE_M`: a peak that jumps
+/// between two places (the target and something like it, in turn) is not aligned on either.
+const STABLE_FRAMES: usize = 10;
+const STABLE_M: f64 = 0.005;
 /// Not seen on this many frames in a row: the target is not there.
 const UNSEEN_FRAMES: usize = 15;
 /// Never seen yet after this many frames (a search over the candidate rotations, one half a
@@ -62,6 +67,31 @@ pub fn control_twist(action: &Action, ee: &Pose, cell: &CellConfig) -> Twist {
     let max_w = MAX_YAW_RATE.min(cell.limits.angular_speed);
     let wz = (YAW_GAIN * (action.yaw_deg as f64).to_radians()).clamp(-max_w, max_w);
     Twist::new(vx, vy, 0.0, wz)
+}
+
+/// The spot of the table the plugin's peak is on: the image offset in metres at the camera's
+/// height over the table, turned into the base frame as `control_twist` turns it.
+fn table_spot(action: &Action, ee: &Pose, cell: &CellConfig) -> [f64; 2] {
+    let metres_per_px = (ee.xyz()[2] - cell.table.height).max(0.05) / cell.camera.fx;
+    let yaw = ee.yaw();
+    let (right, down) = ([yaw.cos(), yaw.sin()], [yaw.sin(), -yaw.cos()]);
+    let (du, dv) = (action.du as f64, action.dv as f64);
+    let [x, y, _] = ee.xyz();
+    [
+        x + metres_per_px * (du * right[0] + dv * down[0]),
+        y + metres_per_px * (du * right[1] + dv * down[1]),
+    ]
+}
+
+/// How far the spots lie from the last one, at most (m).
+fn spread(spots: &std::collections::VecDeque<[f64; 2]>) -> f64 {
+    let Some(last) = spots.back() else {
+        return f64::INFINITY;
+    };
+    spots
+        .iter()
+        .map(|p| (p[0] - last[0]).hypot(p[1] - last[1]))
+        .fold(0.0, f64::max)
 }
 
 /// What a servo phase did, in the report as `servo-<object>-<n>.json`.
@@ -291,6 +321,10 @@ fn run_loop(
     let (mut aligned, mut unseen, mut ever_seen) = (0, 0, false);
     let mut half_turned = false;
     let mut phase = "";
+    // Where on the table the plugin's peak was, frame by frame while seen (since the last
+    // frame it was not).
+    let mut spots: std::collections::VecDeque<[f64; 2]> = Default::default();
+    let mut unsteady_logged = false;
     loop {
         ctx.cell.check()?;
         match hot.poll() {
@@ -341,11 +375,35 @@ fn run_loop(
         unseen = if action.seen { 0 } else { unseen + 1 };
         ever_seen |= action.seen;
         aligned = if action.aligned { aligned + 1 } else { 0 };
+        match action.seen {
+            true => {
+                let mut a = action.clone();
+                if half_turned {
+                    (a.du, a.dv) = (-a.du, -a.dv);
+                }
+                spots.push_back(table_spot(&a, &frame.meta.ee_pose, &ctx.config));
+                if spots.len() > STABLE_FRAMES {
+                    spots.pop_front();
+                }
+            }
+            false => spots.clear(),
+        }
         let frame_ms = 1e3 / ctx.config.camera.rate_hz;
         finish_summary(summary, &step_ms, &frame, (t0, seq0, wall0), frame_ms);
         if aligned >= ALIGNED_FRAMES {
-            ctx.halt();
-            return Ok(frame.meta.ee_pose);
+            let drift = spread(&spots);
+            if drift <= STABLE_M {
+                ctx.halt();
+                return Ok(frame.meta.ee_pose);
+            }
+            if !unsteady_logged {
+                ctx.report.log(format!(
+                    "  aligned, but the peak moved {:.1} mm on the table over the last {} frames: not descending on it",
+                    drift * 1e3,
+                    spots.len()
+                ));
+                unsteady_logged = true;
+            }
         }
         if !ever_seen && unseen >= LOOK_AFTER {
             ctx.halt();
