@@ -16,7 +16,7 @@ fn main() -> anyhow::Result<()> {
     );
     let demos = load_all(&dir)?;
     println!(
-        "| taught | closest other block (outline, colour) | itself turned 7 deg, 5 px off (outline, colour) |"
+        "| taught | closest other block (outline, colour, offset) | itself turned 7 deg, 5 px off (outline, colour, offset) |"
     );
     println!("|---|---|---|");
     for a in &demos {
@@ -34,7 +34,9 @@ fn main() -> anyhow::Result<()> {
         let (cu, cv) = a.frame.centre();
         let own = compare(&a.frame, &turned, (cu + 5.0, cv), 0.0, 12.0);
         let show = |l: Option<graspnet::outline::Likeness>| {
-            l.map_or("-".into(), |l| format!("{:.2}, {:.3}", l.iou, l.colour_distance))
+            l.map_or("-".into(), |l| {
+                format!("{:.2}, {:.3}, {:.1} px", l.iou, l.colour_distance, l.offset_px)
+            })
         };
         println!(
             "| {} | {} {} | {} |",

@@ -37,6 +37,12 @@ pub struct RunRecord {
     pub iterations: usize,
     pub validation_accuracy: f64,
     pub test_accuracy: f64,
+    /// The same, the positives drawn as the paper draws them (exact centre, +-3 degrees).
+    #[serde(default)]
+    pub test_accuracy_paper: Option<f64>,
+    /// The check after training (crate::verify): passed, and how many wrong cells.
+    #[serde(default)]
+    pub check: Option<(bool, usize)>,
     pub curve: Vec<CurvePoint>,
     pub wall_s: f64,
 }
@@ -143,7 +149,12 @@ pub fn evaluate(
             seed,
             iterations: outcome.iterations,
             validation_accuracy: outcome.validation_accuracy,
-            test_accuracy: test_accuracy(&outcome, target, &others, seed, device),
+            test_accuracy: test_accuracy(&outcome, target, &others, seed, device, false),
+            test_accuracy_paper: Some(test_accuracy(&outcome, target, &others, seed, device, true)),
+            check: Some({
+                let v = crate::verify::verify(&outcome.model.flat(), target, &others, &outcome.symmetry);
+                (v.passed(), v.mistakes)
+            }),
             curve: outcome.curve.clone(),
             wall_s: outcome.wall_s,
         };

@@ -22,6 +22,10 @@ pub struct Likeness {
     pub iou: f32,
     /// At which turn of the view (degrees) it was found.
     pub turn_deg: f32,
+    /// How far the view's segment lies from where the demonstration's lies (px, centroid to
+    /// centroid, the view turned as found): a servo aligned beside the object shows it off
+    /// the place it was taught at.
+    pub offset_px: f32,
     /// Distance of the two segments' mean chromaticities (r, g of r+g+b).
     pub colour_distance: f32,
     /// Pixels of the two segments.
@@ -116,6 +120,8 @@ pub fn compare(
                     best = Some(Likeness {
                         iou,
                         turn_deg: angle,
+                        offset_px: (taught.centroid.0 - seen.centroid.0)
+                            .hypot(taught.centroid.1 - seen.centroid.1),
                         colour_distance: (taught.chroma[0] - seen.chroma[0])
                             .hypot(taught.chroma[1] - seen.chroma[1]),
                         demo_pixels: taught.pixels,

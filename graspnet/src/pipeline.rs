@@ -13,8 +13,17 @@ use burn::prelude::Device;
 use std::path::Path;
 use std::sync::atomic::AtomicBool;
 
-/// Test accuracy per the paper's protocol: 5,000 positives + 5,000 negatives, multi scheme.
-pub fn test_accuracy(outcome: &Outcome, target: &Demo, others: &[Demo], seed: u64, device: &Device) -> f64 {
+/// Test accuracy per the paper's protocol: 5,000 positives + 5,000 negatives, multi scheme;
+/// with `paper_positives`, the positives drawn as the paper draws them (exact centre, +-3
+/// degrees) instead of as ours (shifted up to 4 px, turned up to 5 degrees).
+pub fn test_accuracy(
+    outcome: &Outcome,
+    target: &Demo,
+    others: &[Demo],
+    seed: u64,
+    device: &Device,
+    paper_positives: bool,
+) -> f64 {
     let frames = others.iter().map(|d| &d.frame).collect();
     let test = Sampler::new(
         &target.frame,
@@ -23,6 +32,10 @@ pub fn test_accuracy(outcome: &Outcome, target: &Demo, others: &[Demo], seed: u6
         Scheme::Multi,
         seed,
     );
+    let test = match paper_positives {
+        true => test.with_paper_positives(),
+        false => test,
+    };
     accuracy(&outcome.model, &test, Stream::Test, 10_000, device)
 }
 
@@ -83,7 +96,7 @@ pub fn train_and_export(
     let job = &Job { seed, ..job.clone() };
     let test_accuracy = output
         .test_accuracy
-        .then(|| test_accuracy(&outcome, target, others, job.seed, device));
+        .then(|| test_accuracy(&outcome, target, others, job.seed, device, false));
 
     let mut prints: Vec<String> = others.iter().map(Demo::fingerprint).collect();
     prints.sort();

@@ -55,6 +55,8 @@ use std::sync::{Arc, RwLock};
 /// from other samples (Reptile's meta-weights) are not reused.
 pub const LABELS_VERSION: u32 = 4;
 pub const POSITIVE_ROTATION: f32 = 5.0;
+/// The paper's positives: turned within +-3 degrees, not shifted.
+pub const PAPER_ROTATION: f32 = 3.0;
 /// With the plugin's 8 px map every position lies within 4 px of a cell on each axis; a
 /// network shifted by this much still answers there (4 px made training too slow to settle).
 pub const POSITIVE_SHIFT: f32 = 4.0;
@@ -157,6 +159,9 @@ pub struct Sampler<'a> {
     /// Where each other frame may show the target (`with_table_elsewhere`; empty: far
     /// negatives come from the target's frame only).
     elsewhere: Vec<Seen>,
+    /// Positives as the paper draws them: the exact centre, turned within +-3 degrees
+    /// (`with_paper_positives`; for a test set on the paper's distribution).
+    paper_positives: bool,
 }
 
 fn uniform(rng: &mut ChaCha8Rng, (lo, hi): (f32, f32)) -> f32 {
@@ -190,7 +195,16 @@ impl<'a> Sampler<'a> {
             hard: RwLock::new(Arc::from([])),
             hard_elsewhere: RwLock::new(Arc::from([])),
             elsewhere: Vec::new(),
+            paper_positives: false,
         }
+    }
+
+    /// Positives as the paper draws them: the exact centre crop, turned uniformly within
+    /// +-`PAPER_ROTATION` degrees (ours: shifted up to 4 px and turned up to 5 degrees). The
+    /// negatives stay ours.
+    pub fn with_paper_positives(mut self) -> Self {
+        self.paper_positives = true;
+        self
     }
 
     /// Far negatives from the other demonstrations' frames too, away from anything of the
@@ -293,10 +307,19 @@ impl<'a> Sampler<'a> {
             } else {
                 self.symmetry.angles[rng.random_range(0..self.symmetry.angles.len())]
             };
-            let a = s + uniform(&mut rng, (-POSITIVE_ROTATION, POSITIVE_ROTATION));
-            let shift = (-POSITIVE_SHIFT, POSITIVE_SHIFT);
+            let (turn, shift) = match self.paper_positives {
+                true => (PAPER_ROTATION, 0.0),
+                false => (POSITIVE_ROTATION, POSITIVE_SHIFT),
+            };
+            let a = s + uniform(&mut rng, (-turn, turn));
             let (cu, cv) = self.symmetry.crop_centre(centre, s);
-            let at = (cu + uniform(&mut rng, shift), cv + uniform(&mut rng, shift));
+            let at = match shift > 0.0 {
+                true => (
+                    cu + uniform(&mut rng, (-shift, shift)),
+                    cv + uniform(&mut rng, (-shift, shift)),
+                ),
+                false => (cu, cv),
+            };
             return spec(Kind::Positive, 0, at, crate::symmetry::wrap(a));
         }
         let mut pick: f32 = rng.random();

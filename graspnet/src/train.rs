@@ -295,8 +295,11 @@ pub fn train(
             Ok(model)
         })?;
         first = last;
+        // Only a training long enough to have mined once is polished: a short look (a test's
+        // few iterations) stays as short as asked.
         if let Some(every) = opts.mine_every
             && first == end
+            && opts.iterations > every
             && polished < opts.polish_rounds
             && !passes(&model, sampler)
         {

@@ -18,7 +18,7 @@ fn a_short_run_reaches_095_test_accuracy_and_random_weights_do_not() {
     let mut job = Job::new(Recipe::Multi, 1);
     job.iterations = Some(300);
     let outcome = run(&job, &target, &others, &device, &common::no_stop(), &mut |_| {}).unwrap();
-    let test = graspnet::pipeline::test_accuracy(&outcome, &target, &others, 1, &device);
+    let test = graspnet::pipeline::test_accuracy(&outcome, &target, &others, 1, &device, false);
     println!(
         "multi, 300 iterations: validation {:.3}, test {test:.4}, {:.0} s",
         outcome.validation_accuracy, outcome.wall_s

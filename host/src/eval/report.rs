@@ -63,12 +63,18 @@ pub enum Record {
         close_deg: Option<f64>,
         wall_s: f64,
     },
-    /// The paper's protocol: one training's test accuracy.
+    /// The paper's protocol: one training's test accuracy, on our distribution and with the
+    /// positives drawn as the paper draws them; whether the model passed the check after
+    /// training (the protocol trains once, unchecked).
     Paper {
         block: String,
         recipe: String,
         seed: u64,
         test: f64,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        test_paper: Option<f64>,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        passed: Option<bool>,
     },
 }
 
@@ -203,6 +209,8 @@ pub fn gather(dir: &Path) -> anyhow::Result<Vec<Record>> {
                 recipe: r["recipe"].as_str().unwrap_or("").to_string(),
                 seed: r["seed"].as_u64().unwrap_or(0),
                 test: round(r["test_accuracy"].as_f64().unwrap_or(f64::NAN), 4),
+                test_paper: r["test_accuracy_paper"].as_f64().map(|t| round(t, 4)),
+                passed: r["check"][0].as_bool(),
             });
         }
     }
@@ -400,13 +408,23 @@ pub fn markdown(records: &[Record]) -> String {
 /// The paper's protocol: mean and standard deviation of the test accuracy per block and
 /// recipe, and the means against the paper's.
 fn paper_table(records: &[Record]) -> String {
-    let mut by: BTreeMap<(String, String), Vec<f64>> = BTreeMap::new();
+    // (block, recipe) -> test accuracies on ours, on the paper's positives, checks passed.
+    type Runs = (Vec<f64>, Vec<f64>, Vec<bool>);
+    let mut by: BTreeMap<(String, String), Runs> = BTreeMap::new();
     for r in records {
         if let Record::Paper {
-            block, recipe, test, ..
+            block,
+            recipe,
+            test,
+            test_paper,
+            passed,
+            ..
         } = r
         {
-            by.entry((block.clone(), recipe.clone())).or_default().push(*test);
+            let e = by.entry((block.clone(), recipe.clone())).or_default();
+            e.0.push(*test);
+            e.1.extend(test_paper);
+            e.2.extend(passed);
         }
     }
     if by.is_empty() {
@@ -418,24 +436,34 @@ fn paper_table(records: &[Record]) -> String {
         .collect();
     let blocks: BTreeSet<&str> = by.keys().map(|k| k.0.as_str()).collect();
     let mut out = format!(
-        "**The paper's protocol** (test accuracy, 5,000 + 5,000 samples of the multi scheme, mean +- std over seeds):\n\n| block | {} |\n|---|{}\n",
+        "**The paper's protocol**: test accuracy on 5,000 + 5,000 samples of the multi scheme, mean +- std over seeds, on our distribution (positives shifted up to 4 px and turned up to 5 degrees, negatives 8 px or 8 degrees past them) / with the positives drawn as the paper draws them (the exact centre, +-3 degrees; the negatives ours); and how many of the models, trained once as the protocol trains them, pass the check after training:\n\n| block | {} |\n|---|{}\n",
         recipes.join(" | "),
         "---|".repeat(recipes.len())
     );
-    let mean_std = |v: &[f64]| {
-        let m = v.iter().sum::<f64>() / v.len() as f64;
-        let var = v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (v.len().max(2) - 1) as f64;
-        (m, var.sqrt())
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    let std = |v: &[f64]| {
+        let m = mean(v);
+        (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (v.len().max(2) - 1) as f64).sqrt()
     };
-    let mut means: BTreeMap<&str, Vec<f64>> = BTreeMap::new();
+    let mut means: BTreeMap<&str, (Vec<f64>, Vec<f64>, usize, usize)> = BTreeMap::new();
     for b in &blocks {
         let cells: Vec<String> = recipes
             .iter()
             .map(|r| match by.get(&(b.to_string(), r.to_string())) {
-                Some(v) => {
-                    let (m, s) = mean_std(v);
-                    means.entry(r).or_default().push(m);
-                    format!("{m:.3} +- {s:.3} ({})", v.len())
+                Some((ours, paper, checks)) => {
+                    let e = means.entry(r).or_default();
+                    e.0.push(mean(ours));
+                    let mut cell = format!("{:.3} +- {:.3}", mean(ours), std(ours));
+                    if !paper.is_empty() {
+                        e.1.push(mean(paper));
+                        cell += &format!(" / {:.3}", mean(paper));
+                    }
+                    if !checks.is_empty() {
+                        let passed = checks.iter().filter(|p| **p).count();
+                        (e.2, e.3) = (e.2 + passed, e.3 + checks.len());
+                        cell += &format!(" ({passed}/{} pass)", checks.len());
+                    }
+                    cell
                 }
                 None => "-".into(),
             })
@@ -446,9 +474,16 @@ fn paper_table(records: &[Record]) -> String {
     let row: Vec<String> = recipes
         .iter()
         .map(|r| {
-            let v = &means[r];
+            let (ours, theirs, passed, checked) = &means[r];
             let p = paper.iter().find(|p| p.0 == *r).map_or(f64::NAN, |p| p.1);
-            format!("**{:.3}** (paper {p:.3})", v.iter().sum::<f64>() / v.len() as f64)
+            let mut cell = format!("**{:.3}**", mean(ours));
+            if !theirs.is_empty() {
+                cell += &format!(" / **{:.3}**", mean(theirs));
+            }
+            if *checked > 0 {
+                cell += &format!(" ({passed}/{checked} pass)");
+            }
+            cell + &format!(" (paper {p:.3})")
         })
         .collect();
     out += &format!("| **mean** | {} |\n", row.join(" | "));
