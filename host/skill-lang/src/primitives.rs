@@ -198,9 +198,13 @@ pub fn all() -> Vec<Signature> {
         ),
         sig(
             "check_target",
-            "Before a descent: fail unless what lies under the camera has the object's outline and colour as its demonstration shows them (a servo aligned on a look-alike grasps nothing).",
+            "Before a descent: fail unless what lies under the camera has the object's outline and colour, where its demonstration shows them (a servo aligned on a look-alike, or beside the object, grasps nothing).",
             vec![p("object", Object, None, "")],
-            record(&[("outline", Number), ("colour_distance", Number)]),
+            record(&[
+                ("outline", Number),
+                ("offset_px", Number),
+                ("colour_distance", Number),
+            ]),
         ),
         sig("wait", "Wait.", vec![p("seconds", Number, None, "")], None),
         sig(

@@ -445,7 +445,9 @@ fn paper_table(records: &[Record]) -> String {
         let m = mean(v);
         (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (v.len().max(2) - 1) as f64).sqrt()
     };
-    let mut means: BTreeMap<&str, (Vec<f64>, Vec<f64>, usize, usize)> = BTreeMap::new();
+    // recipe -> per-block means on ours and on the paper's positives, checks passed and run.
+    type Means = (Vec<f64>, Vec<f64>, usize, usize);
+    let mut means: BTreeMap<&str, Means> = BTreeMap::new();
     for b in &blocks {
         let cells: Vec<String> = recipes
             .iter()

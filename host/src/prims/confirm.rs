@@ -20,6 +20,9 @@ pub const OUTLINE_MIN: f32 = 0.8;
 /// itself at most 0.004, against any block of another colour at least 0.235 (the teal
 /// pentagon against the blue hexagon); the two red and the two blue blocks 0.001-0.007.
 pub const COLOUR_MAX: f32 = 0.05;
+/// The segment under the camera may lie this far from where the demonstration's lies (px):
+/// the servo calls a view aligned within 6 px, and a segment's edge pixels come and go.
+pub const OFFSET_MAX_PX: f32 = 12.0;
 /// The fingers may close this much wider or narrower than they did on the demonstration.
 pub const WIDTH_TOL_M: f64 = 0.004;
 /// How far the aligned view may still be turned from the demonstration, degrees (the servo
@@ -58,8 +61,8 @@ pub fn check_target(ctx: &mut Ctx, args: &Args) -> anyhow::Result<Option<Value>>
         );
     };
     ctx.report.log(format!(
-        "  under the camera: outline {:.2} like {object}'s (at least {OUTLINE_MIN}), colour {:.3} from it (at most {COLOUR_MAX})",
-        l.iou, l.colour_distance
+        "  under the camera: outline {:.2} like {object}'s (at least {OUTLINE_MIN}), {:.1} px from where it was taught (at most {OFFSET_MAX_PX}), colour {:.3} from it (at most {COLOUR_MAX})",
+        l.iou, l.offset_px, l.colour_distance
     ));
     anyhow::ensure!(
         l.iou >= OUTLINE_MIN && l.colour_distance <= COLOUR_MAX,
@@ -68,8 +71,15 @@ pub fn check_target(ctx: &mut Ctx, args: &Args) -> anyhow::Result<Option<Value>>
         l.colour_distance,
         path.display()
     );
+    anyhow::ensure!(
+        l.offset_px <= OFFSET_MAX_PX,
+        "{object} lies {:.1} px from where the grasp was taught (at most {OFFSET_MAX_PX}): the servo aligned beside it (on a part of it?), nothing was grasped (frame: {})",
+        l.offset_px,
+        path.display()
+    );
     Ok(Some(record([
         ("outline", Value::Num(l.iou as f64)),
+        ("offset_px", Value::Num(l.offset_px as f64)),
         ("colour_distance", Value::Num(l.colour_distance as f64)),
     ])))
 }
