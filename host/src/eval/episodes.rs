@@ -81,6 +81,7 @@ pub struct Episode {
     /// Why not: the failing step's message, or what the truth says.
     pub reason: Option<String>,
     /// The run, from start to the block lifted (or the failure), wall seconds.
+    #[serde(deserialize_with = "super::null_is_nan")]
     pub wall_s: f64,
     /// The servo phase's loop rate and cell time, from its report.
     pub loop_rate_hz: Option<f64>,
@@ -234,18 +235,25 @@ fn episode(
         ),
     )?;
     let log = plan.out.join("logs").join(format!("{name}.log"));
+    let err_log = plan.out.join("logs").join(format!("{name}.err"));
+    let started = std::time::SystemTime::now();
     let status = Command::new(exe)
         .arg("run")
         .arg(&program)
         .args(plan.connect.iter().flat_map(|e| ["--connect", e.as_str()]))
         .args(&plan.run_args)
         .stdout(std::fs::File::create(&log)?)
-        .stderr(std::fs::File::create(
-            plan.out.join("logs").join(format!("{name}.err")),
-        )?)
+        .stderr(std::fs::File::create(&err_log)?)
         .status()
         .context("running cellhost")?;
-    let report = last_report(&plan.workspace, &format!("eval-{name}"))?;
+    // None when the program was refused before it ran (its model refused by the check after
+    // training, say): a failed episode like any other, with the refusal as its reason.
+    let report = last_report(&plan.workspace, &format!("eval-{name}"), started);
+    let refusal = || {
+        let err = std::fs::read_to_string(&err_log).unwrap_or_default();
+        let first = err.lines().find(|l| !l.trim().is_empty()).unwrap_or("no output");
+        format!("refused before it ran: {}", first.trim())
+    };
     let truth = truth_after_run(c)?;
     let target = truth
         .objects
@@ -254,10 +262,13 @@ fn episode(
         .context("the target in the truth")?;
     let bottom = target.top_z - block.size_mm[2] / 1000.0;
     let success = target.grasped && bottom >= LIFTED_M;
-    let outcome: serde_json::Value = read_json(&report.join("outcome.json")).unwrap_or_default();
+    let in_report = |file: &str| report.as_ref().map(|r| r.join(file)).unwrap_or_default();
+    let outcome: serde_json::Value = read_json(&in_report("outcome.json")).unwrap_or_default();
     let reason = (!success).then(|| {
         outcome["error"].as_str().map(str::to_string).unwrap_or_else(|| {
-            if target.grasped {
+            if report.is_none() {
+                refusal()
+            } else if target.grasped {
                 format!("held but only {bottom:.3} m up")
             } else if status.success() {
                 "the run ended well but the block is not between the fingers".into()
@@ -266,8 +277,9 @@ fn episode(
             }
         })
     });
-    let servo = std::fs::read_dir(&report)
-        .ok()
+    let servo = report
+        .as_ref()
+        .and_then(|r| std::fs::read_dir(r).ok())
         .into_iter()
         .flatten()
         .flatten()
@@ -278,7 +290,7 @@ fn episode(
         })
         .and_then(|p| read_json(&p).ok());
     // At the moment of closing, by the truth the gripper primitive saved.
-    let at_close: Option<cell_protocol::Truth> = std::fs::read_to_string(report.join("truth-at-close.json"))
+    let at_close: Option<cell_protocol::Truth> = std::fs::read_to_string(in_report("truth-at-close.json"))
         .ok()
         .and_then(|t| serde_json::from_str(&t).ok());
     let (grasp_offset_m, grasp_yaw_error_deg) = match at_close
@@ -332,7 +344,7 @@ fn episode(
         servo_s: servo.as_ref().and_then(|s| s["cell_time_s"].as_f64()),
         grasp_offset_m,
         grasp_yaw_error_deg,
-        report: report.display().to_string(),
+        report: report.map(|r| r.display().to_string()).unwrap_or_default(),
     })
 }
 
@@ -385,10 +397,13 @@ fn read_json(path: &Path) -> anyhow::Result<serde_json::Value> {
     Ok(serde_json::from_str(&std::fs::read_to_string(path)?)?)
 }
 
-/// The newest report folder of a program.
-fn last_report(workspace: &Path, program: &str) -> anyhow::Result<PathBuf> {
-    let mut dirs: Vec<PathBuf> = std::fs::read_dir(workspace.join("reports"))?
+/// The newest report folder of a program made since `since` (an older one is a resumed
+/// run's, not this one's).
+fn last_report(workspace: &Path, program: &str, since: std::time::SystemTime) -> Option<PathBuf> {
+    let mut dirs: Vec<PathBuf> = std::fs::read_dir(workspace.join("reports"))
+        .ok()?
         .flatten()
+        .filter(|e| e.metadata().and_then(|m| m.modified()).is_ok_and(|t| t >= since))
         .map(|e| e.path())
         .filter(|p| {
             p.file_name()
@@ -396,7 +411,7 @@ fn last_report(workspace: &Path, program: &str) -> anyhow::Result<PathBuf> {
         })
         .collect();
     dirs.sort();
-    dirs.pop().with_context(|| format!("no report of {program}"))
+    dirs.pop()
 }
 
 /// The markdown summary: per block, successes with a 95% interval, and why the others failed.

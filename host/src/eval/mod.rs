@@ -16,3 +16,10 @@ pub mod report;
 pub mod scenes;
 pub mod split;
 pub mod stats;
+
+/// For an `f64` that may be NaN (a run refused before it started has no wall time): JSON has
+/// no NaN, serde_json writes it as `null`, and this reads `null` back as NaN.
+pub fn null_is_nan<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    use serde::Deserialize;
+    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
+}

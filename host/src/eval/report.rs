@@ -33,7 +33,9 @@ pub enum Record {
         seed: u64,
         attempts: usize,
         passed: Option<bool>,
+        #[serde(deserialize_with = "super::null_is_nan")]
         wall_s: f64,
+        #[serde(deserialize_with = "super::null_is_nan")]
         validation: f64,
     },
     /// The model's first answer on a held-out scene.
@@ -43,7 +45,9 @@ pub enum Record {
         seed: u64,
         right: bool,
         seen: bool,
+        #[serde(deserialize_with = "super::null_is_nan")]
         px: f64,
+        #[serde(deserialize_with = "super::null_is_nan")]
         deg: f64,
     },
     /// A grasp episode.
@@ -61,6 +65,7 @@ pub enum Record {
         close_mm: Option<f64>,
         #[serde(default, skip_serializing_if = "Option::is_none")]
         close_deg: Option<f64>,
+        #[serde(deserialize_with = "super::null_is_nan")]
         wall_s: f64,
     },
     /// The paper's protocol: one training's test accuracy, on our distribution and with the
@@ -562,6 +567,20 @@ mod tests {
             close_mm: Some(1.0),
             close_deg: Some(2.0),
             wall_s: 9.0,
+        }
+    }
+
+    #[test]
+    fn an_episode_refused_before_it_ran_has_no_wall_time_and_reads_back() {
+        let mut refused = episode("orange_cross", 0, 500, false);
+        if let Record::Episode { wall_s: w, .. } = &mut refused {
+            *w = f64::NAN;
+        }
+        let line = serde_json::to_string(&refused).unwrap();
+        assert!(line.contains("\"wall_s\":null"), "{line}");
+        match serde_json::from_str::<Record>(&line).unwrap() {
+            Record::Episode { wall_s, success, .. } => assert!(wall_s.is_nan() && !success),
+            other => panic!("{other:?}"),
         }
     }
 
