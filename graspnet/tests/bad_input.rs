@@ -168,6 +168,10 @@ fn a_full_disk_fails_naming_the_file_and_keeps_the_previous_model() {
             "--iterations",
             "2",
             "--no-test",
+            // Two iterations make a model the check after training refuses; this is about
+            // the writing.
+            "--attempts",
+            "0",
         ])
         .arg("--demos")
         .arg(&demos)
