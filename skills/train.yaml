@@ -1,11 +1,12 @@
 skill: train
 doc: >
-  Train GraspNet for one taught object (single, multi, or reptile: meta-learned from the other
-  demonstrations, cached), export models/<object>.onnx and its card, and log the validation
-  accuracy.
+  Train GraspNet for one taught object (multi by default: the other demonstrations' frames as
+  negatives; single; or reptile: meta-learned from the other demonstrations, cached, then a
+  short fine-tune), check it on the cell's frames (refused, with what it found, when it fails),
+  export models/<object>.onnx and its card, and log the validation accuracy.
 params:
   object: {type: object, doc: a taught block}
-  recipe: {type: enum, values: [single, multi, reptile], default: reptile}
+  recipe: {type: enum, values: [single, multi, reptile], default: multi}
   seed: {type: integer, default: 0}
 steps:
   - call: train_model

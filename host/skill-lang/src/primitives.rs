@@ -149,7 +149,10 @@ pub fn all() -> Vec<Signature> {
                 p(
                     "recipe",
                     words(&["single", "multi", "reptile"]),
-                    Some("reptile"),
+                    // Measured (issue 22): multi passed the check after training for every
+                    // block and seed; Reptile's 200-iteration fine-tune was refused for the
+                    // cross.
+                    Some("multi"),
                     "",
                 ),
                 opt("iterations", Integer, "default the recipe's"),

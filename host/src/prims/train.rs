@@ -11,8 +11,8 @@ pub fn train_model(ctx: &mut Ctx, args: &Args) -> anyhow::Result<Option<Value>> 
     let object = args.str("object");
     let recipe = match args.str("recipe") {
         "single" => Recipe::Single,
-        "multi" => Recipe::Multi,
-        _ => Recipe::Reptile,
+        "reptile" => Recipe::Reptile,
+        _ => Recipe::Multi,
     };
     let demos = ctx.workspace.join("demos");
     let all = graspnet::demo::load_all(&demos)?;
