@@ -38,14 +38,15 @@ fn train() -> Vec<u8> {
     let demos = load_all(&root().join("graspnet/tests/fixtures/demos")).unwrap();
     let (mut target, others): (Vec<_>, Vec<_>) = demos.into_iter().partition(|d| d.name() == OBJECT);
     let target = target.pop().unwrap();
-    let mut job = Job::new(Recipe::Multi, 0);
-    job.iterations = Some(256);
+    // As the train skill trains (multi, its iterations, the check after training): these
+    // answers are the ones a user's model gives.
+    let job = Job::new(Recipe::Multi, 0);
     let out = scratch("vision-grasp-model");
     let device = Device::flex().autodiff();
     let output = Output {
         dir: &out,
         test_accuracy: false,
-        check: Check::OFF,
+        check: Check::DEFAULT,
     };
     let written = train_and_export(
         &job,
