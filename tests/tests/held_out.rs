@@ -1,7 +1,9 @@
-//! What hard negatives buy: on held-out scenes (the cross moved and turned, other blocks
-//! around it, rendered by the simulator with ground truth) the model trained with them finds
-//! the orange cross where the paper's labels alone answer on its arms, its shadows and the
-//! table (docs/graspnet.md, "Hard negatives").
+//! The training seed no longer decides: on held-out scenes (the cross moved and turned, other
+//! blocks around it, rendered by the simulator with ground truth) every seed's model of the
+//! orange cross finds it, where the training before the other frames' negatives and the
+//! check after training (its hard negatives mined on the cross's own frame only) answered,
+//! for some seeds, on the table's grain and other blocks' shadows (docs/graspnet.md, "The
+//! other frames' table, and the check after training").
 
 use e2e::{Sim, Workspace, bin, root};
 use std::path::Path;
@@ -9,8 +11,19 @@ use std::process::Command;
 
 const SCENES: usize = 16;
 
-/// First answers right (within 8 px of the aim, at the right turn) out of `SCENES`.
-fn right_answers(ws: &Workspace, model: &Path) -> usize {
+/// A first answer this far from the cross's aim is not on the cross (60 mm across: its arms
+/// reach about 55 px from the centre in these frames): the model answered on something else.
+const OFF_THE_CROSS_PX: f64 = 70.0;
+
+/// How a model's first answers went on the `SCENES` scenes.
+struct Answers {
+    /// Within 8 px of the aim, at the right turn.
+    right: usize,
+    /// Not seen, or pointing off the cross: the failure that makes a pick close on nothing.
+    off: Vec<String>,
+}
+
+fn answers(ws: &Workspace, model: &Path) -> Answers {
     let json = model.with_extension("detect.jsonl");
     let detect = ws.detect("orange_cross", model, &json);
     // Exit 2 says "not all right"; anything else is a failure of the harness itself.
@@ -21,7 +34,20 @@ fn right_answers(ws: &Workspace, model: &Path) -> usize {
         .map(|l| serde_json::from_str(l).unwrap())
         .collect();
     assert_eq!(lines.len(), SCENES, "one answer per scene");
-    lines.iter().filter(|l| l["right"] == true).count()
+    let off = lines
+        .iter()
+        .filter(|l| l["seen"] != true || l["position_error_px"].as_f64().unwrap() > OFF_THE_CROSS_PX)
+        .map(|l| {
+            format!(
+                "{} ({:.0} px, score {:.2})",
+                l["frame"], l["position_error_px"], l["score"]
+            )
+        })
+        .collect();
+    Answers {
+        right: lines.iter().filter(|l| l["right"] == true).count(),
+        off,
+    }
 }
 
 fn train(ws: &Path, name: &str, extra: &[&str]) -> std::path::PathBuf {
@@ -69,31 +95,54 @@ fn hard_negatives_find_the_cross_in_held_out_scenes_where_the_papers_labels_miss
     ws.record_scenes(&sim, "orange_cross", SCENES);
     drop(sim);
 
-    // Same seeds, same data, same iterations: only the mining differs. Three seeds, because
-    // one seed's model can do well or badly on these scenes either way (docs/evaluation.md,
-    // "The training seed"): the build that made the step by hand moved seed 0's plain model
-    // from 7 to 13 of 16.
-    let (mut plain, mut hard) = (0, 0);
+    // Same seeds, same data: one training each (no retry: this measures the training, not
+    // the check's second chance), by today's recipe and by the one before.
+    let (mut before, mut now) = (vec![], vec![]);
     for seed in ["0", "1", "2"] {
-        let p = right_answers(
+        let b = answers(
             &ws,
             &train(
                 ws.path(),
-                &format!("plain-{seed}"),
-                &["--seed", seed, "--no-hard-negatives"],
+                &format!("before-{seed}"),
+                &["--seed", seed, "--attempts", "0", "--own-frame-only"],
             ),
         );
-        let h = right_answers(&ws, &train(ws.path(), &format!("hard-{seed}"), &["--seed", seed]));
-        eprintln!(
-            "seed {seed}: held-out first answers right: {h}/{SCENES} hard negatives, {p}/{SCENES} without"
+        let n = answers(
+            &ws,
+            &train(
+                ws.path(),
+                &format!("now-{seed}"),
+                &["--seed", seed, "--attempts", "0"],
+            ),
         );
-        (plain, hard) = (plain + p, hard + h);
+        eprintln!(
+            "seed {seed}: first answers right {}/{SCENES} now (off the cross: {:?}), {}/{SCENES} before (off: {:?})",
+            n.right, n.off, b.right, b.off
+        );
+        before.push(b);
+        now.push(n);
     }
-    let of = 3 * SCENES;
-    eprintln!("held-out first answers right: {hard}/{of} hard negatives, {plain}/{of} without");
-    // Measured on this cell: 35 of 48 against 23 (seed by seed 15/13, 16/7, 4/3).
+    let right = |a: &[Answers]| a.iter().map(|a| a.right).collect::<Vec<_>>();
+    eprintln!(
+        "held-out first answers right, by seed: {:?} now, {:?} before (of {SCENES})",
+        right(&now),
+        right(&before)
+    );
+    // Measured on this cell (2026-12-21, 2 cores), right by seed, two runs: 16, 16, 16 and
+    // 16, 16, 13 now; 16, 13, 13 and 15, 16, 11 before. Today's misses are near the cross
+    // (a turn or a cell off); the issue's failure was answers on bare table, far from it.
+    for (seed, n) in now.iter().enumerate() {
+        assert!(
+            n.off.is_empty(),
+            "seed {seed}: first answers off the cross: {:?} (right {:?} now, {:?} before)",
+            n.off,
+            right(&now),
+            right(&before)
+        );
+    }
     assert!(
-        hard >= of / 2 && hard >= plain + 6,
-        "held-out first answers right: {hard}/{of} with hard negatives, {plain}/{of} without"
+        now.iter().all(|n| n.right >= SCENES / 2),
+        "every seed's model must find the cross in most scenes: {:?} of {SCENES}",
+        right(&now)
     );
 }

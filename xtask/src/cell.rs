@@ -29,11 +29,16 @@ pub fn build_tools() -> anyhow::Result<()> {
     ])
 }
 
-/// Starts panda-sim on a free port; returns it and its endpoint once it is ready.
+/// Starts the release panda-sim on a free port; returns it and its endpoint once it is ready.
 pub fn start_sim(root: &Path, clock: &str) -> anyhow::Result<(Killed, String)> {
+    start_sim_at(&root.join("target/release/panda-sim"), clock)
+}
+
+/// Starts the panda-sim binary `exe` on a free port (as [`start_sim`]).
+pub fn start_sim_at(exe: &Path, clock: &str) -> anyhow::Result<(Killed, String)> {
     let port = std::net::TcpListener::bind("127.0.0.1:0")?.local_addr()?.port();
     let endpoint = format!("tcp/127.0.0.1:{port}");
-    let mut child = Command::new(root.join("target/release/panda-sim"))
+    let mut child = Command::new(exe)
         .args(["--clock", clock, "--listen", &endpoint])
         .stdout(Stdio::piped())
         .spawn()

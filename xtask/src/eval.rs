@@ -9,7 +9,7 @@
 //!
 //! Every stage skips what its folder already holds, so an interrupted run resumes.
 
-use crate::cell::{build_tools, start_sim};
+use crate::cell::start_sim_at;
 use crate::util::{cargo, output, replace_section, sh};
 use anyhow::Context;
 use std::path::{Path, PathBuf};
@@ -47,7 +47,7 @@ pub struct Options {
     /// Skip the grasp episodes.
     #[arg(long)]
     pub no_episodes: bool,
-    /// Use the binaries as built (the test suite's own run).
+    /// Use the binaries as built (target/debug: the test suite's own run).
     #[arg(long)]
     pub no_build: bool,
     /// Where the run folder goes (default: runs/eval/<name>).
@@ -57,12 +57,16 @@ pub struct Options {
 
 const CELL: &str = "cells/panda-blocks/cell.yaml";
 const QUICK_OBJECTS: [&str; 2] = ["red_cube", "orange_cross"];
-const QUICK_ITERATIONS: &str = "64";
+/// The quick variant's paper protocol: a short training, only to run it. Its trainings by
+/// the train skill keep the defaults: a shorter one is what the check after training refuses
+/// (at 200 iterations the cross's was), and the smoke test is of what a user runs.
+const QUICK_PAPER_ITERATIONS: &str = "64";
 
 pub fn run(root: &Path, o: &Options) -> anyhow::Result<()> {
     if !o.no_build {
-        build_tools()?;
-        cargo(&["build", "-p", "cellhost", "-p", "graspnet"])?;
+        // The test suite's build (one feature resolution for everything, crate::test): the
+        // binaries it leaves are the ones the suite runs.
+        cargo(&["build", "--workspace", "--bins", "--tests", "--examples"])?;
     }
     let name = if o.quick { "quick" } else { o.name.as_str() };
     let dir = o.dir.clone().unwrap_or_else(|| root.join("runs/eval").join(name));
@@ -85,7 +89,7 @@ pub fn run(root: &Path, o: &Options) -> anyhow::Result<()> {
         )
     };
     write_run(root, &dir, o)?;
-    let (_sim, endpoint) = start_sim(root, &o.clock)?;
+    let (_sim, endpoint) = start_sim_at(&bin("panda-sim"), &o.clock)?;
     let connect = ["--connect", endpoint.as_str()];
 
     // Every block taught once; the training seeds' workspaces share the demonstrations.
@@ -125,9 +129,6 @@ pub fn run(root: &Path, o: &Options) -> anyhow::Result<()> {
             )?;
             let mut run = Command::new(&cellhost);
             run.arg("run").arg(&program).args(connect);
-            if o.quick {
-                run.args(["--train-iterations", QUICK_ITERATIONS]);
-            }
             // A model the check refuses is a result, not a reason to stop: its episodes fail.
             let status = run.status().context("running cellhost")?;
             if !status.success() {
@@ -214,7 +215,7 @@ pub fn run(root: &Path, o: &Options) -> anyhow::Result<()> {
         let seeds: Vec<String> = seeds.iter().map(u64::to_string).collect();
         paper.args(["--seeds", &seeds.join(",")]);
         if o.quick {
-            paper.args(["--recipes", "single", "--iterations", QUICK_ITERATIONS]);
+            paper.args(["--recipes", "single", "--iterations", QUICK_PAPER_ITERATIONS]);
         }
         sh(&mut paper)?;
     }
