@@ -19,7 +19,8 @@ pub enum Which {
     Train,
     /// One vision-plugin step in wasmtime against ONNX Runtime on the nine-plane batch.
     Perception,
-    /// The operator's wait: a new block taught, trained (Reptile) and picked, in a realtime cell.
+    /// The operator's wait: a new block taught, trained with the train skill's defaults and
+    /// picked, on five layouts, in a realtime cell.
     FirstPick,
 }
 

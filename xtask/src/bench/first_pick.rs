@@ -1,30 +1,38 @@
 //! `cargo xtask bench first-pick`: the operator's wait for a new block. A realtime cell that is
-//! set up (every other block taught, Reptile's initial weights meta-learned over them and
-//! cached) runs cells/panda-blocks/programs/first-pick.yaml: teach the red cube, train it,
-//! shuffle, pick. The figure is the time from the operator's confirm (the end of `guide`) to
-//! the fingers closed on the cube, read from the run's timings.json.
+//! set up (every other block taught; whatever the train skill's default recipe caches, such as
+//! Reptile's meta-learned weights, made once, untimed) runs, for each of five layouts of the
+//! report split, a program that teaches the red cube anew, trains it with the train skill's
+//! defaults, shuffles the table (the cube moved up to 8 cm and turned up to 45 degrees, its
+//! look-alike and two more blocks around it) and picks it. The figure is the time from the
+//! operator's confirm (the end of `guide`) to the fingers closed on the block, from each run's
+//! timings.json, and whether the simulator's truth has the red cube itself held and lifted.
 
-use crate::cell::{build_tools, start_sim};
-use crate::util::{cargo, last_report, sh};
+use crate::cell::start_sim_at;
+use crate::util::{cargo, last_report, output, sh};
 use anyhow::Context;
 use serde_json::Value;
 use std::path::Path;
 use std::process::Command;
 
-/// The goal of issue 6, seconds on 2 CPU cores.
-const GOAL_S: f64 = 30.0;
+/// The goal of issue 22, seconds on 2 CPU cores.
+const GOAL_S: f64 = 15.0;
 const OBJECT: &str = "red_cube";
+/// Layout seeds of the report split (host/src/eval/split.rs; the cube is block 0, so these are
+/// its `sim_shuffle` seeds as they are).
+const LAYOUTS: [u64; 5] = [500, 501, 502, 503, 504];
 
 pub fn run(root: &Path) -> anyhow::Result<()> {
-    build_tools()?;
-    cargo(&["build", "--quiet", "-p", "cellhost"])?;
+    // The test suite's build (one feature resolution: a `-p` build or a release one would
+    // compile a second tree); its dependencies are optimised as in release.
+    cargo(&["build", "--workspace", "--bins", "--tests", "--examples"])?;
+    let bin = |n: &str| root.join("target/debug").join(n);
     let ws = root.join("runs/bench-first-pick");
-    let (_sim, endpoint) = start_sim(root, "realtime")?;
+    let (_sim, endpoint) = start_sim_at(&bin("panda-sim"), "realtime")?;
     let programs = root.join("cells/panda-blocks/programs");
-    let cellhost = |program: &str| {
-        let mut c = Command::new(root.join("target/debug/cellhost"));
+    let cellhost = |program: &Path| {
+        let mut c = Command::new(bin("cellhost"));
         c.arg("run")
-            .arg(programs.join(program))
+            .arg(program)
             .arg("--workspace")
             .arg(&ws)
             .args(["--connect", &endpoint]);
@@ -32,50 +40,104 @@ pub fn run(root: &Path) -> anyhow::Result<()> {
     };
     if !ws.join("demos").exists() {
         println!("first-pick: setting the cell up (once, not timed): teach every block");
-        sh(&mut cellhost("teach-all.yaml"))?;
+        sh(&mut cellhost(&programs.join("teach-all.yaml")))?;
     }
-    // Not timed: meta-learns over the other nine unless their weights are cached (the key is
-    // their demonstrations, the options and graspnet's version: a cache from an older
-    // graspnet is not used, and was once meta-trained inside the timed run), and trains the
-    // cube once.
-    println!("first-pick: Reptile's initial weights for the cell (not timed)");
-    sh(&mut cellhost("train-one.yaml"))?;
-    // As on a new workspace: the plugin is compiled during this run (cellhost starts that when
-    // the program starts, beside the teaching and training), not found compiled.
-    let _ = std::fs::remove_dir_all(ws.join("cache/plugins"));
-    sh(&mut cellhost("first-pick.yaml"))?;
-    let report = last_report(&ws.join("reports"))?;
-    let steps = timings(&report)?;
-    let end = |name: &str| {
-        steps
-            .iter()
-            .rfind(|s| s.0 == name)
-            .map(|s| s.1 + s.2)
-            .with_context(|| format!("no `{name}` in timings.json"))
-    };
-    let span = |name: &str| steps.iter().filter(|s| s.0 == name).map(|s| s.2).sum::<f64>();
-    let confirm = end("teach > guide")?;
-    let held = end("pick > gripper")?;
-    println!("\nteach-to-first-pick, realtime cell, {OBJECT} (Reptile from cached weights):");
-    println!("| part | s |");
-    println!("|---|---|");
-    for (what, s) in [
-        (
-            "record the demonstration (rise, capture)",
-            span("teach > record_demo"),
+    // Not timed: whatever the default recipe caches over the other blocks (Reptile's weights
+    // are keyed by their demonstrations, the options and graspnet's version: a cache from an
+    // older graspnet is not used).
+    println!("first-pick: training the cube once with the defaults (not timed)");
+    let warm = write_program(
+        &ws,
+        "first-pick-warm",
+        &format!("  - {{call: train, with: {{object: {OBJECT}}}}}\n"),
+    )?;
+    sh(&mut cellhost(&warm))?;
+    let mut rows = Vec::new();
+    for layout in LAYOUTS {
+        // The table as it was taught (the last pick left the cube in the gripper).
+        sh(Command::new(bin("cellctl")).args(["--connect", &endpoint, "reset"]))?;
+        // As on a new workspace: the plugin is compiled during the run, beside the teaching.
+        let _ = std::fs::remove_dir_all(ws.join("cache/plugins"));
+        let program = write_program(
+            &ws,
+            &format!("first-pick-{layout}"),
+            &format!(
+                "  - {{call: teach, with: {{object: {OBJECT}, by: sim_operator}}}}\n  - {{call: train, with: {{object: {OBJECT}}}}}\n  - {{call: sim_shuffle, with: {{object: {OBJECT}, offset_m: 0.08, turn_deg: 45, others: 3, seed: {layout}}}}}\n  - {{call: pick, with: {{object: {OBJECT}}}}}\n"
+            ),
+        )?;
+        let ok = cellhost(&program).status()?.success();
+        let report = last_report(&ws.join("reports"))?;
+        let steps = timings(&report)?;
+        let end = |name: &str| steps.iter().rfind(|s| s.0 == name).map(|s| s.1 + s.2);
+        let span = |name: &str| steps.iter().filter(|s| s.0 == name).map(|s| s.2).sum::<f64>();
+        let wait = match (end("teach > guide"), end("pick > gripper")) {
+            (Some(confirm), Some(held)) => held - confirm,
+            _ => f64::NAN,
+        };
+        let held = holds_the_cube(&bin("cellctl"), &endpoint)?;
+        rows.push((
+            layout,
+            span("train > train_model"),
+            span("pick > servo"),
+            wait,
+            ok && held,
+        ));
+        if layout == LAYOUTS[0] {
+            servo_loop(&report)?;
+        }
+    }
+    println!(
+        "\nteach-to-first-pick, realtime cell, {OBJECT} (the train skill's defaults), layouts of the report split:"
+    );
+    println!("| layout | train s | servo s | confirm to fingers closed, s | the red cube held |");
+    println!("|---|---|---|---|---|");
+    for (layout, train, servo, wait, held) in &rows {
+        println!(
+            "| {layout} | {train:.1} | {servo:.1} | {wait:.1} | {} |",
+            if *held { "yes" } else { "NO" }
+        );
+    }
+    let mut waits: Vec<f64> = rows.iter().map(|r| r.3).filter(|w| w.is_finite()).collect();
+    waits.sort_by(f64::total_cmp);
+    let median = waits.get(waits.len() / 2).copied().unwrap_or(f64::NAN);
+    let held = rows.iter().filter(|r| r.4).count();
+    println!(
+        "**median confirm to held: {median:.1} s** (goal <= {GOAL_S:.0} s: {:.2}x); the red cube held in {held} of {}",
+        median / GOAL_S,
+        rows.len()
+    );
+    Ok(())
+}
+
+fn write_program(ws: &Path, name: &str, steps: &str) -> anyhow::Result<std::path::PathBuf> {
+    let dir = ws.join("programs");
+    std::fs::create_dir_all(&dir)?;
+    let path = dir.join(format!("{name}.yaml"));
+    let cell = crate::util::workspace_root().join("cells/panda-blocks/cell.yaml");
+    std::fs::write(
+        &path,
+        format!(
+            "program: {name}\ncell: {}\nworkspace: {}\nsteps:\n{steps}",
+            cell.display(),
+            std::path::absolute(ws)?.display()
         ),
-        ("train (reptile fine-tune, export)", span("train > train_model")),
-        ("pick: to the hover pose", span("pick > move_to")),
-        ("pick: servo", span("pick > servo")),
-        ("pick: descend", span("pick > descend")),
-        ("pick: open and close the gripper", span("pick > gripper")),
-    ] {
-        println!("| {what} | {s:.1} |");
-    }
-    let wait = held - confirm;
-    println!("| **confirm to held** | **{wait:.1}** |");
-    println!("goal <= {GOAL_S:.0} s: {:.2}x the goal", wait / GOAL_S);
-    servo_loop(&report)
+    )?;
+    Ok(path)
+}
+
+/// The simulator's truth: the red cube between the fingers and its bottom 5 cm up.
+fn holds_the_cube(cellctl: &Path, endpoint: &str) -> anyhow::Result<bool> {
+    let truth: Value = serde_json::from_str(&output(Command::new(cellctl).args([
+        "--connect",
+        endpoint,
+        "truth",
+    ]))?)?;
+    let cube = truth["objects"]
+        .as_array()
+        .and_then(|o| o.iter().find(|o| o["name"] == OBJECT))
+        .context("no red cube in the truth")?;
+    let top = cube["top_z"].as_f64().unwrap_or(0.0);
+    Ok(cube["grasped"].as_bool().unwrap_or(false) && top - 0.04 >= 0.05)
 }
 
 /// The servo phase of the pick, in the realtime clock: its loop rate and the frames it used.
