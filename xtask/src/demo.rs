@@ -10,11 +10,6 @@ use anyhow::Context;
 use std::path::Path;
 use std::process::Command;
 
-/// Iterations of the demo's training. Measured on the demo's scene (docs/skills.md): multi
-/// models of the cube at 200 iterations find and pick it; at 300 and 512 they are so narrow
-/// that they do not see it 5 cm off and turned.
-const TRAIN_ITERATIONS: &str = "200";
-
 pub fn run_demo(root: &Path, clock: &str) -> anyhow::Result<()> {
     build_tools()?;
     cargo(&["build", "--quiet", "-p", "cellhost"])?;
@@ -25,7 +20,7 @@ pub fn run_demo(root: &Path, clock: &str) -> anyhow::Result<()> {
     let status = Command::new(root.join("target/debug/cellhost"))
         .arg("run")
         .arg(&program)
-        .args(["--connect", &endpoint, "--train-iterations", TRAIN_ITERATIONS])
+        .args(["--connect", &endpoint])
         .status()
         .context("starting cellhost")?;
     let report = last_report(&root.join("runs/demo/reports"))?;

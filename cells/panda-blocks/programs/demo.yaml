@@ -17,7 +17,7 @@ steps:
   - {call: teach, with: {object: purple_l, by: sim_operator}}
   - {call: teach, with: {object: pink_star, by: sim_operator}}
   - {call: teach, with: {object: teal_pentagon, by: sim_operator}}
-  - {call: train, with: {object: red_cube, recipe: multi}}
+  - {call: train, with: {object: red_cube}}
   - {call: sim_shuffle, with: {object: red_cube, offset_m: 0.08, turn_deg: 45, seed: 1}}
   - {call: move_to, with: {pose: home}}
   - {call: pick, with: {object: red_cube}}
