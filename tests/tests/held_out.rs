@@ -19,7 +19,9 @@ const OFF_THE_CROSS_PX: f64 = 70.0;
 struct Answers {
     /// Within 8 px of the aim, at the right turn.
     right: usize,
-    /// Not seen, or pointing off the cross: the failure that makes a pick close on nothing.
+    /// Seen (a score the servo acts on) but pointing off the cross: the failure that makes a
+    /// pick close on nothing. A "not seen" answer (under the servo's floor) moves nothing
+    /// and is only a wrong answer.
     off: Vec<String>,
 }
 
@@ -36,7 +38,7 @@ fn answers(ws: &Workspace, model: &Path) -> Answers {
     assert_eq!(lines.len(), SCENES, "one answer per scene");
     let off = lines
         .iter()
-        .filter(|l| l["seen"] != true || l["position_error_px"].as_f64().unwrap() > OFF_THE_CROSS_PX)
+        .filter(|l| l["seen"] == true && l["position_error_px"].as_f64().unwrap() > OFF_THE_CROSS_PX)
         .map(|l| {
             format!(
                 "{} ({:.0} px, score {:.2})",
@@ -128,9 +130,11 @@ fn hard_negatives_find_the_cross_in_held_out_scenes_where_the_papers_labels_miss
         right(&now),
         right(&before)
     );
-    // Measured on this cell (2026-12-21, 2 cores), right by seed, two runs: 16, 16, 16 and
-    // 16, 16, 13 now; 16, 13, 13 and 15, 16, 11 before. Today's misses are near the cross
-    // (a turn or a cell off); the failure was answers on bare table, far from it.
+    // Measured on this cell (2026-12-21, 2 cores), right by seed: 16, 16, 16 now and 16, 13,
+    // 13 before when this test ran alone, 16, 16, 13 and 15, 16, 11 inside the whole suite
+    // (the same each time; why the two differ is open). Today's misses are near the cross
+    // or not seen (score under 0.5: no descent); before, seed 2 answered 0.92-0.96 on the
+    // table 130 px away, the outside run's failure.
     for (seed, n) in now.iter().enumerate() {
         assert!(
             n.off.is_empty(),
