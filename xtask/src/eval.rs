@@ -17,7 +17,7 @@ use std::process::Command;
 
 #[derive(clap::Args)]
 pub struct Options {
-    /// A smoke test that fits in CI: two blocks, one training seed, few iterations, two
+    /// A smoke test that fits in CI: two blocks, one training seed, the defaults, two
     /// scenes and two episodes each; written under runs/eval/quick, docs untouched.
     #[arg(long)]
     pub quick: bool,
