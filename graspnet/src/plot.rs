@@ -97,8 +97,13 @@ pub fn bars(
     bars: &[(String, f64, String)],
 ) -> anyhow::Result<()> {
     register_font()?;
-    let (w, h) = (800u32, 450u32);
+    // A label's lines stack above its bar, the note last: words one to a line keep names
+    // whole ("yellow half cylinder") however many bars share the width.
+    let lines = |label: &str| label.split('\n').count();
+    let stacked = bars.iter().map(|b| lines(&b.0) + 1).max().unwrap_or(1);
+    let (w, h) = ((90 * bars.len() as u32).max(800), 450u32);
     let n = bars.len().max(1) as f64;
+    let line = 0.055 * y_max;
     let mut buffer = vec![255u8; (w * h * 3) as usize];
     {
         let root = BitMapBackend::with_buffer(&mut buffer, (w, h)).into_drawing_area();
@@ -108,7 +113,7 @@ pub fn bars(
             .margin(16)
             .x_label_area_size(10)
             .y_label_area_size(56)
-            .build_cartesian_2d(0.0..n, 0.0..y_max * 1.18)?;
+            .build_cartesian_2d(0.0..n, 0.0..y_max + line * (stacked as f64 + 1.0))?;
         chart
             .configure_mesh()
             .disable_x_mesh()
@@ -123,11 +128,12 @@ pub fn bars(
                 [(x + 0.15, 0.0), (x + 0.85, *value)],
                 colour.filled(),
             )))?;
-            for (k, text) in [label, note].into_iter().enumerate() {
-                let y = value + y_max * (0.1 - 0.05 * k as f64);
+            let texts: Vec<&str> = label.split('\n').chain([note.as_str()]).collect();
+            for (k, text) in texts.iter().enumerate() {
+                let y = value + line * (texts.len() - k) as f64 + 0.3 * line;
                 chart.draw_series(std::iter::once(Text::new(
-                    text.clone(),
-                    (x + 0.15, y),
+                    text.to_string(),
+                    (x + 0.1, y),
                     ("sans-serif", 15).into_font(),
                 )))?;
             }

@@ -242,9 +242,13 @@ pub fn run(root: &Path, o: &Options) -> anyhow::Result<()> {
     if !o.quick {
         let doc = root.join("docs/evaluation.md");
         let text = std::fs::read_to_string(&doc)?;
-        let summary = std::fs::read_to_string(images.join("summary.md"))?
+        let written = images.join("summary.md");
+        let summary = std::fs::read_to_string(&written)?
             // The pictures sit in docs/images, the document one level up.
             .replace(&format!("](eval-{name}-"), &format!("](images/eval-{name}-"));
+        // Its text goes into docs/evaluation.md; left in docs/images it would be a second,
+        // soon stale, copy.
+        std::fs::remove_file(&written)?;
         let section = format!(
             "{summary}\nRecord: [evaluation/{name}.jsonl](evaluation/{name}.jsonl) (recompute with `cellhost eval report --records docs/evaluation/{name}.jsonl --out <dir>`).\n"
         );

@@ -37,6 +37,10 @@ pub enum Record {
         wall_s: f64,
         #[serde(deserialize_with = "super::null_is_nan")]
         validation: f64,
+        /// No model was written: the check after training refused every attempt, so every
+        /// scene and pick of this block and training seed fails.
+        #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+        refused: bool,
     },
     /// The model's first answer on a held-out scene.
     Scene {
@@ -157,7 +161,34 @@ pub fn gather(dir: &Path) -> anyhow::Result<Vec<Record>> {
                 passed: c.check.as_ref().map(|k| k.passed),
                 wall_s: round(c.wall_time_s, 1),
                 validation: round(c.validation_accuracy, 4),
+                refused: false,
             });
+        }
+        let refused = refused_trainings(&sdir)?;
+        for (block, attempts, wall_s) in &refused {
+            out.push(Record::Train {
+                block: block.clone(),
+                train_seed,
+                recipe: String::new(),
+                seed: train_seed,
+                attempts: *attempts,
+                passed: Some(false),
+                wall_s: round(*wall_s, 1),
+                validation: f64::NAN,
+                refused: true,
+            });
+            // The user has no model here: no answer on any of the block's held-out scenes.
+            for seed in scene_seeds(&dir.join("scenes").join(block))? {
+                out.push(Record::Scene {
+                    block: block.clone(),
+                    train_seed,
+                    seed,
+                    right: false,
+                    seen: false,
+                    px: f64::NAN,
+                    deg: f64::NAN,
+                });
+            }
         }
         let mut detects: Vec<PathBuf> = std::fs::read_dir(sdir.join("detect"))
             .into_iter()
@@ -222,6 +253,68 @@ pub fn gather(dir: &Path) -> anyhow::Result<Vec<Record>> {
     Ok(out)
 }
 
+/// The blocks a seed's folder tried to train (`programs/train-<block>.yaml`) that have no
+/// model card: each with the attempts and seconds its refusal names (`reports/*/outcome.json`,
+/// the newest; 0 and NaN where none says).
+fn refused_trainings(sdir: &Path) -> anyhow::Result<Vec<(String, usize, f64)>> {
+    let mut blocks: Vec<String> = std::fs::read_dir(sdir.join("programs"))
+        .into_iter()
+        .flatten()
+        .flatten()
+        .filter_map(|e| {
+            let name = e.file_name().to_string_lossy().to_string();
+            Some(name.strip_prefix("train-")?.strip_suffix(".yaml")?.to_string())
+        })
+        .filter(|b| !sdir.join("models").join(format!("{b}.yaml")).exists())
+        .collect();
+    blocks.sort();
+    let mut reports: Vec<PathBuf> = std::fs::read_dir(sdir.join("reports"))
+        .into_iter()
+        .flatten()
+        .flatten()
+        .map(|e| e.path())
+        .collect();
+    // Report folders start with their UTC time: by name is oldest first.
+    reports.sort();
+    let mut out = vec![];
+    for block in blocks {
+        let suffix = format!("-eval-train-{block}");
+        let outcome = reports
+            .iter()
+            .rev()
+            .find(|p| {
+                p.file_name()
+                    .is_some_and(|n| n.to_string_lossy().ends_with(&suffix))
+            })
+            .and_then(|p| std::fs::read_to_string(p.join("outcome.json")).ok())
+            .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok());
+        let error = outcome.as_ref().and_then(|o| o["error"].as_str()).unwrap_or("");
+        let attempts = error
+            .split_once("refused after ")
+            .and_then(|(_, rest)| rest.split(' ').next()?.parse().ok())
+            .unwrap_or(0);
+        let wall_s = outcome
+            .as_ref()
+            .and_then(|o| o["wall_s"].as_f64())
+            .unwrap_or(f64::NAN);
+        out.push((block, attempts, wall_s));
+    }
+    Ok(out)
+}
+
+/// The layout seeds of a block's held-out scenes (`scenes.yaml`; none when not recorded).
+fn scene_seeds(dir: &Path) -> anyhow::Result<Vec<u64>> {
+    let path = dir.join("scenes.yaml");
+    if !path.exists() {
+        return Ok(vec![]);
+    }
+    let scenes: Vec<serde_yaml::Value> = serde_yaml::from_str(
+        &std::fs::read_to_string(&path).with_context(|| format!("{}: cannot read", path.display()))?,
+    )
+    .with_context(|| format!("{}: not a list of scenes", path.display()))?;
+    Ok(scenes.iter().filter_map(|s| s["seed"].as_u64()).collect())
+}
+
 fn round(v: f64, digits: i32) -> f64 {
     let k = 10f64.powi(digits);
     (v * k).round() / k
@@ -251,7 +344,7 @@ fn cells<'a>(outcomes: impl Iterator<Item = (&'a str, u64, bool)>) -> Cells {
 
 /// A table of blocks by training seed, each cell `k/n`, with a row per block (its clusters:
 /// its models) and a last row over everything.
-fn cell_table(cells: &Cells, what: &str) -> String {
+fn cell_table(cells: &Cells, what: &str, refused: &BTreeSet<(String, u64)>) -> String {
     let blocks: BTreeSet<&str> = cells.keys().map(|k| k.0.as_str()).collect();
     let seeds: BTreeSet<u64> = cells.keys().map(|k| k.1).collect();
     let mut out = format!("| block | {} | {what} (95% CI, models as clusters) |\n", {
@@ -264,7 +357,14 @@ fn cell_table(cells: &Cells, what: &str) -> String {
             .iter()
             .map(|s| cells.get(&(b.to_string(), *s)).copied().unwrap_or((0, 0)))
             .collect();
-        let shown: Vec<String> = row.iter().map(|(k, n)| format!("{k}/{n}")).collect();
+        let shown: Vec<String> = row
+            .iter()
+            .zip(&seeds)
+            .map(|((k, n), s)| match refused.contains(&(b.to_string(), *s)) {
+                true => format!("{k}/{n} (no model)"),
+                false => format!("{k}/{n}"),
+            })
+            .collect();
         out += &format!(
             "| {b} | {} | {} |\n",
             shown.join(" | "),
@@ -315,6 +415,18 @@ pub fn markdown(records: &[Record]) -> String {
         .iter()
         .filter(|r| matches!(r, Record::Train { .. }))
         .collect();
+    let refused: BTreeSet<(String, u64)> = records
+        .iter()
+        .filter_map(|r| match r {
+            Record::Train {
+                block,
+                train_seed,
+                refused: true,
+                ..
+            } => Some((block.clone(), *train_seed)),
+            _ => None,
+        })
+        .collect();
     if !trains.is_empty() {
         out += "**Training** (the train skill's defaults; a model the check after training refuses is trained again with another seed):\n\n";
         out += "| block | training seed | recipe | attempts | check | validation | s |\n|---|---|---|---|---|---|---|\n";
@@ -327,16 +439,21 @@ pub fn markdown(records: &[Record]) -> String {
                 passed,
                 wall_s,
                 validation,
+                refused,
                 ..
             } = r
             {
-                let check = match passed {
-                    Some(true) => "passed",
-                    Some(false) => "FAILED",
-                    None => "-",
+                let check = match (passed, refused) {
+                    (_, true) => "REFUSED: no model",
+                    (Some(true), _) => "passed",
+                    (Some(false), _) => "FAILED",
+                    (None, _) => "-",
                 };
+                let dash = |v: String, none: bool| if none { "-".to_string() } else { v };
                 out += &format!(
-                    "| {block} | {train_seed} | {recipe} | {attempts} | {check} | {validation:.3} | {wall_s:.1} |\n"
+                    "| {block} | {train_seed} | {} | {attempts} | {check} | {} | {wall_s:.1} |\n",
+                    dash(recipe.clone(), recipe.is_empty()),
+                    dash(format!("{validation:.3}"), validation.is_nan()),
                 );
             }
         }
@@ -363,7 +480,7 @@ pub fn markdown(records: &[Record]) -> String {
         .collect();
     if !episodes.is_empty() {
         out += "**Grasp episodes** (held and lifted, by the simulator's truth), per block and training seed:\n\n";
-        out += &cell_table(&cells(episodes.into_iter()), "held");
+        out += &cell_table(&cells(episodes.into_iter()), "held", &refused);
         let failures: Vec<String> = records
             .iter()
             .filter_map(|r| match r {
@@ -403,7 +520,7 @@ pub fn markdown(records: &[Record]) -> String {
     if !scenes.is_empty() {
         out +=
             "**Held-out scenes**, the first answer right (8 px, 8 degrees), per block and training seed:\n\n";
-        out += &cell_table(&cells(scenes.into_iter()), "right");
+        out += &cell_table(&cells(scenes.into_iter()), "right", &refused);
         out.push('\n');
     }
     out += &paper_table(records);
@@ -535,12 +652,8 @@ pub fn plots(dir: &Path, prefix: &str, records: &[Record]) -> anyhow::Result<Vec
         let bars: Vec<(String, f64, String)> = by
             .iter()
             .map(|(b, (k, n))| {
-                let short: String = b
-                    .split('_')
-                    .map(|w| &w[..w.len().min(5)])
-                    .collect::<Vec<_>>()
-                    .join(" ");
-                (short, 100.0 * *k as f64 / *n as f64, format!("{k}/{n}"))
+                let words = b.replace('_', "\n");
+                (words, 100.0 * *k as f64 / *n as f64, format!("{k}/{n}"))
             })
             .collect();
         let path = dir.join(format!("{prefix}-{name}.png"));
@@ -612,5 +725,50 @@ mod tests {
         let written = plots(&dir, "t", &records).unwrap();
         assert_eq!(written.len(), 1, "episodes only");
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_model_the_check_refused_counts_as_no_answer_on_every_scene() {
+        let dir = std::env::temp_dir().join(format!("cellhost-refused-{}", std::process::id()));
+        let seed = dir.join("seed-2");
+        for d in [
+            "programs",
+            "models",
+            "reports/2026-12-21T184950Z-eval-train-orange_cross",
+        ] {
+            std::fs::create_dir_all(seed.join(d)).unwrap();
+        }
+        std::fs::create_dir_all(dir.join("scenes/orange_cross")).unwrap();
+        std::fs::write(dir.join("run.json"), r#"{"build": "abc", "split": "report"}"#).unwrap();
+        std::fs::write(seed.join("programs/train-orange_cross.yaml"), "program: t\n").unwrap();
+        std::fs::write(
+            seed.join("reports/2026-12-21T184950Z-eval-train-orange_cross/outcome.json"),
+            r#"{"ok": false, "error": "x: `train_model` failed: orange_cross: refused after 3 trainings (seeds 2, 1000002)", "wall_s": 108.9}"#,
+        )
+        .unwrap();
+        std::fs::write(
+            dir.join("scenes/orange_cross/scenes.yaml"),
+            "- seed: 500\n  frame: scene-500.png\n- seed: 501\n  frame: scene-501.png\n",
+        )
+        .unwrap();
+        let records = gather(&dir).unwrap();
+        std::fs::remove_dir_all(&dir).unwrap();
+        assert!(
+            records.iter().any(|r| matches!(r,
+                Record::Train { block, train_seed: 2, attempts: 3, passed: Some(false), refused: true, .. }
+                    if block == "orange_cross")),
+            "{records:?}"
+        );
+        let scenes = records
+            .iter()
+            .filter(|r| matches!(r, Record::Scene { right: false, .. }))
+            .count();
+        assert_eq!(scenes, 2, "every held-out scene unanswered: {records:?}");
+        let md = markdown(&records);
+        assert!(
+            md.contains("| orange_cross | 2 | - | 3 | REFUSED: no model | - |"),
+            "{md}"
+        );
+        assert!(md.contains("| orange_cross | 0/2 (no model) |"), "{md}");
     }
 }
