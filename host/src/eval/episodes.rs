@@ -252,7 +252,7 @@ fn episode(
     let refusal = || {
         let err = std::fs::read_to_string(&err_log).unwrap_or_default();
         let first = err.lines().find(|l| !l.trim().is_empty()).unwrap_or("no output");
-        format!("refused before it ran: {}", first.trim())
+        format!("refused before it ran: {}", without_place(first.trim()))
     };
     let truth = truth_after_run(c)?;
     let target = truth
@@ -460,6 +460,15 @@ pub fn summary(episodes: &[Episode]) -> String {
     out
 }
 
+/// A checker's message without its leading `<program>.yaml:<line>:<col>: `: in a table of
+/// failures the program's path is the same long prefix on every row.
+fn without_place(line: &str) -> &str {
+    line.split_once(".yaml:")
+        .and_then(|(_, rest)| rest.split_once(": "))
+        .filter(|(at, _)| at.split(':').all(|n| n.parse::<u32>().is_ok()))
+        .map_or(line, |(_, message)| message)
+}
+
 /// The part of a failure message after the step's place, without what every failure says
 /// (the arm was stopped), cut at a word within `SHORT` characters, fit for a table cell.
 pub fn short(reason: &str) -> String {
@@ -548,7 +557,18 @@ pub fn plots(dir: &Path, episodes: &[Episode]) -> anyhow::Result<Vec<PathBuf>> {
 
 #[cfg(test)]
 mod tests {
-    use super::short;
+    use super::{short, without_place};
+
+    #[test]
+    fn a_refusal_reads_without_the_programs_place() {
+        let line = "/w/seed-2/episodes/programs/orange_cross-500.yaml:7:12: needs the trained model of `orange_cross`";
+        assert_eq!(without_place(line), "needs the trained model of `orange_cross`");
+        assert_eq!(without_place("no output"), "no output");
+        assert_eq!(
+            without_place("a.yaml: 1 problem(s): x"),
+            "a.yaml: 1 problem(s): x"
+        );
+    }
 
     #[test]
     fn a_failure_is_cut_at_a_word_without_what_every_failure_says() {
