@@ -110,8 +110,11 @@ pub enum JobProgress {
 /// multi, once in Reptile's 200.
 pub const HARD_EVERY: usize = 128;
 /// How many times training goes on by `HARD_EVERY` iterations while its model fails the check
-/// after training (crate::verify): a model's false answers come and go as it trains.
-pub const POLISH_ROUNDS: usize = 3;
+/// after training (crate::verify): a model's false answers come and go as it trains. Eight,
+/// not three: the orange cross's first trainings (seeds 10-15) passed after 3-8 polishings in
+/// 4 of 6 and after 3 in none, and a passing polish costs a third of a fresh attempt; with
+/// three, two of the six seeds were refused after three attempts (docs/graspnet.md).
+pub const POLISH_ROUNDS: usize = 8;
 
 pub fn symmetry_of(demo: &Demo, aware: bool) -> Symmetry {
     if aware {
