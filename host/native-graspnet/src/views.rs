@@ -24,13 +24,22 @@ use std::ops::Range;
 
 /// The frame, a pixel to a word: R | G << 8 | B << 16.
 pub struct Packed {
-    pub width: usize,
-    pub height: usize,
+    // Private: the vector paths' bounds checks trust that these describe `px`.
+    width: usize,
+    height: usize,
     px: Vec<u32>,
 }
 
 impl Packed {
+    /// Panics unless `rgb` holds `3 * width * height` bytes and both sides are at least 1.
     pub fn new(width: usize, height: usize, rgb: &[u8]) -> Self {
+        assert!(
+            width > 0
+                && height > 0
+                && width.checked_mul(height).and_then(|n| n.checked_mul(3)) == Some(rgb.len()),
+            "a {width}x{height} RGB8 frame has 3 * {width} * {height} bytes, not {}",
+            rgb.len()
+        );
         let mut px = vec![0; rgb.len() / 3];
         #[cfg(target_arch = "x86_64")]
         if std::is_x86_feature_detected!("avx512vbmi") && std::is_x86_feature_detected!("avx512bw") {
@@ -228,6 +237,11 @@ mod avx512 {
     #[target_feature(enable = "avx512f")]
     #[inline]
     fn inside(f: &Packed, at: &Cells) -> bool {
+        // A side of 1 has no cell with both neighbours inside: its `side - 2` would be -1,
+        // which the unsigned compare reads as 0xffffffff, passing every cell.
+        if f.width < 2 || f.height < 2 {
+            return false;
+        }
         let (w, h) = (f.width as i32 - 2, f.height as i32 - 2);
         f.px.len() <= 1 << 24
             && _mm512_cmple_epu32_mask(at.x0, _mm512_set1_epi32(w))
@@ -658,6 +672,56 @@ mod tests {
             }
         }
         out
+    }
+
+    #[test]
+    fn tiny_frames_and_far_views_read_only_the_frame_on_every_kernel() {
+        // Sides of 1, 2 and 3 px, views straddling the edges and far outside: every kernel
+        // must give the point-at-a-time samples (which mirror the frame, never read past it).
+        let norm = (1.0 / 255.0 / 0.25, -2.0);
+        for (w, h) in [(1, 1), (1, 480), (480, 1), (2, 2), (2, 3), (3, 1), (3, 3)] {
+            let rgb: Vec<u8> = (0..3 * w * h).map(|i| (17 + i * 31 % 239) as u8).collect();
+            let f = Packed::new(w, h, &rgb);
+            for (size, at, deg) in [
+                ((128, 128), (0.0, 0.0), 0.0),
+                ((128, 128), (5000.0, -3000.0), 0.0),
+                ((64, 16), (-0.5, 0.5), 33.0),
+                ((40, 40), (1e5, 1e5), -20.0),
+            ] {
+                let view = View {
+                    size,
+                    reference: (20.0, 8.0),
+                    at,
+                    deg,
+                };
+                let (vw, vh) = view.size;
+                let mut want = vec![0f32; 3 * vw * vh];
+                for y in 0..vh {
+                    let row = Row::of(&view, y, (0, 1), vw - 1, norm);
+                    for x in 0..vw {
+                        let p = f.sample(row.point(x), norm);
+                        for ch in 0..3 {
+                            want[ch * vw * vh + y * vw + x] = p[ch];
+                        }
+                    }
+                }
+                for kernel in runnable() {
+                    let mut got = vec![0f32; want.len()];
+                    view_with(kernel, &f, &view, norm, &mut got);
+                    let same = got.iter().zip(&want).all(|(a, b)| a.to_bits() == b.to_bits());
+                    assert!(
+                        same,
+                        "{w}x{h} frame, {view:?}: a kernel differs from the plain samples"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    #[should_panic(expected = "bytes")]
+    fn a_frame_whose_bytes_do_not_match_its_size_is_refused() {
+        Packed::new(4, 4, &[0; 47]);
     }
 
     #[test]
