@@ -608,17 +608,7 @@ mod tests {
         let norm = (1.0 / 255.0 / 0.25, -2.0);
         for view in views {
             let n = 3 * view.size.0 * view.size.1;
-            let (w, h) = view.size;
-            let mut want = vec![0f32; n];
-            for y in 0..h {
-                let row = Row::of(&view, y, (0, 1), w - 1, norm);
-                for x in 0..w {
-                    let p = f.sample(row.point(x), norm);
-                    for ch in 0..3 {
-                        want[ch * w * h + y * w + x] = p[ch];
-                    }
-                }
-            }
+            let want = point_at_a_time(&f, &view, norm);
             // And the point-at-a-time samples are the view's bilinear samples, to f32's
             // rounding of where the points fall.
             let exact = bilinear_f64(&f, &view, norm);
@@ -638,6 +628,23 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// The view sampled one point at a time (`Packed::sample`): the reference every kernel
+    /// must equal bit for bit.
+    fn point_at_a_time(f: &Packed, view: &View, norm: (f32, f32)) -> Vec<f32> {
+        let (w, h) = view.size;
+        let mut want = vec![0f32; 3 * w * h];
+        for y in 0..h {
+            let row = Row::of(view, y, (0, 1), w - 1, norm);
+            for x in 0..w {
+                let p = f.sample(row.point(x), norm);
+                for ch in 0..3 {
+                    want[ch * w * h + y * w + x] = p[ch];
+                }
+            }
+        }
+        want
     }
 
     /// The view as its definition says, in f64: pixel (x, y) at `at + R(deg) ((x, y) -
@@ -694,17 +701,7 @@ mod tests {
                     at,
                     deg,
                 };
-                let (vw, vh) = view.size;
-                let mut want = vec![0f32; 3 * vw * vh];
-                for y in 0..vh {
-                    let row = Row::of(&view, y, (0, 1), vw - 1, norm);
-                    for x in 0..vw {
-                        let p = f.sample(row.point(x), norm);
-                        for ch in 0..3 {
-                            want[ch * vw * vh + y * vw + x] = p[ch];
-                        }
-                    }
-                }
+                let want = point_at_a_time(&f, &view, norm);
                 for kernel in runnable() {
                     let mut got = vec![0f32; want.len()];
                     view_with(kernel, &f, &view, norm, &mut got);

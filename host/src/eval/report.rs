@@ -142,15 +142,7 @@ pub fn gather(dir: &Path) -> anyhow::Result<Vec<Record>> {
     }];
     for (train_seed, sdir) in seed_dirs(dir)? {
         let models = sdir.join("models");
-        let mut cards: Vec<PathBuf> = std::fs::read_dir(&models)
-            .into_iter()
-            .flatten()
-            .flatten()
-            .map(|e| e.path())
-            .filter(|p| p.extension().is_some_and(|x| x == "yaml"))
-            .collect();
-        cards.sort();
-        for card in cards {
+        for card in listing(&models, ".yaml") {
             let c = graspnet::card::read(&card)?;
             out.push(Record::Train {
                 block: c.object,
@@ -190,15 +182,7 @@ pub fn gather(dir: &Path) -> anyhow::Result<Vec<Record>> {
                 });
             }
         }
-        let mut detects: Vec<PathBuf> = std::fs::read_dir(sdir.join("detect"))
-            .into_iter()
-            .flatten()
-            .flatten()
-            .map(|e| e.path())
-            .filter(|p| p.extension().is_some_and(|x| x == "jsonl"))
-            .collect();
-        detects.sort();
-        for path in detects {
+        for path in listing(&sdir.join("detect"), ".jsonl") {
             let block = path.file_stem().unwrap_or_default().to_string_lossy().to_string();
             for d in read_lines::<serde_json::Value>(&path)? {
                 let frame = d["frame"].as_str().unwrap_or("");
@@ -253,29 +237,32 @@ pub fn gather(dir: &Path) -> anyhow::Result<Vec<Record>> {
     Ok(out)
 }
 
-/// The blocks a seed's folder tried to train (`programs/train-<block>.yaml`) that have no
-/// model card: each with the attempts and seconds its refusal names (`reports/*/outcome.json`,
-/// the newest; 0 and NaN where none says).
-fn refused_trainings(sdir: &Path) -> anyhow::Result<Vec<(String, usize, f64)>> {
-    let mut blocks: Vec<String> = std::fs::read_dir(sdir.join("programs"))
-        .into_iter()
-        .flatten()
-        .flatten()
-        .filter_map(|e| {
-            let name = e.file_name().to_string_lossy().to_string();
-            Some(name.strip_prefix("train-")?.strip_suffix(".yaml")?.to_string())
-        })
-        .filter(|b| !sdir.join("models").join(format!("{b}.yaml")).exists())
-        .collect();
-    blocks.sort();
-    let mut reports: Vec<PathBuf> = std::fs::read_dir(sdir.join("reports"))
+/// The entries of `dir` whose names end with `suffix`, by name (none when `dir` is missing).
+fn listing(dir: &Path, suffix: &str) -> Vec<PathBuf> {
+    let mut paths: Vec<PathBuf> = std::fs::read_dir(dir)
         .into_iter()
         .flatten()
         .flatten()
         .map(|e| e.path())
+        .filter(|p| p.to_string_lossy().ends_with(suffix))
         .collect();
+    paths.sort();
+    paths
+}
+
+/// The blocks a seed's folder tried to train (`programs/train-<block>.yaml`) that have no
+/// model card: each with the attempts and seconds its refusal names (`reports/*/outcome.json`,
+/// the newest; 0 and NaN where none says).
+fn refused_trainings(sdir: &Path) -> anyhow::Result<Vec<(String, usize, f64)>> {
+    let blocks = listing(&sdir.join("programs"), ".yaml")
+        .into_iter()
+        .filter_map(|p| {
+            let name = p.file_stem()?.to_string_lossy().to_string();
+            Some(name.strip_prefix("train-")?.to_string())
+        })
+        .filter(|b| !sdir.join("models").join(format!("{b}.yaml")).exists());
     // Report folders start with their UTC time: by name is oldest first.
-    reports.sort();
+    let reports = listing(&sdir.join("reports"), "");
     let mut out = vec![];
     for block in blocks {
         let suffix = format!("-eval-train-{block}");
