@@ -9,6 +9,7 @@
 //! output cells held in registers and are compiled three times: for AVX-512, for AVX2 with
 //! FMA, and plain ([`crate::lanes`]); the CPU's best is picked at run time.
 
+use crate::isa::Isa;
 pub use crate::lanes::{Aligned, LANES};
 use crate::lanes::{Lanes, Plain};
 
@@ -192,7 +193,7 @@ macro_rules! compiled_for {
             fn relu_split(row: &[f32], bias: f32, even: &mut [f32], odd: &mut [f32]) {
                 super::relu_split(row, bias, even, odd)
             }
-            // SAFETY (each): only called once `best` has seen the features on this CPU.
+            // SAFETY (each): handed out by `of` only where the CPU has the features.
             pub const KERNELS: super::Kernels = super::Kernels {
                 forward: |w, s, x, span, out| unsafe { forward(w, s, x, span, out) },
                 weight_gradient: |dy, s, x, span, dw| unsafe { weight_gradient(dy, s, x, span, dw) },
@@ -205,43 +206,44 @@ macro_rules! compiled_for {
 compiled_for!(avx512, Avx512, "avx512f,fma");
 compiled_for!(avx2, Avx2, "avx2,fma");
 
+/// NEON is the aarch64 target's baseline: no target feature to enable, nothing to check.
+#[cfg(target_arch = "aarch64")]
+const NEON: Kernels = Kernels {
+    forward: forward::<crate::lanes::arm::Neon>,
+    weight_gradient: weight_gradient::<crate::lanes::arm::Neon>,
+    relu_split,
+};
+
 const PLAIN: Kernels = Kernels {
     forward: forward::<Plain>,
     weight_gradient: weight_gradient::<Plain>,
     relu_split,
 };
 
-/// The kernels for the best instruction set this CPU has.
+/// The kernels of the path [`Isa::chosen`] names.
 pub fn best() -> &'static Kernels {
-    static BEST: std::sync::OnceLock<&'static Kernels> = std::sync::OnceLock::new();
-    BEST.get_or_init(|| {
-        #[cfg(target_arch = "x86_64")]
-        {
-            if std::is_x86_feature_detected!("avx512f") && std::is_x86_feature_detected!("fma") {
-                return &avx512::KERNELS;
-            }
-            if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
-                return &avx2::KERNELS;
-            }
-        }
-        &PLAIN
-    })
+    of(Isa::chosen())
 }
 
-/// Every compiled set this CPU can run, the plain one first: for tests.
-pub fn runnable() -> Vec<(&'static str, &'static Kernels)> {
-    let mut out = vec![("plain", &PLAIN)];
-    #[cfg(target_arch = "x86_64")]
-    {
-        let fma = std::is_x86_feature_detected!("fma");
-        if fma && std::is_x86_feature_detected!("avx2") {
-            out.push(("avx2", &avx2::KERNELS));
-        }
-        if fma && std::is_x86_feature_detected!("avx512f") {
-            out.push(("avx512", &avx512::KERNELS));
-        }
+/// A path's kernels. Panics where the CPU cannot run it: handing out its functions would let
+/// safe code run instructions the CPU lacks.
+pub fn of(isa: Isa) -> &'static Kernels {
+    assert!(isa.runs_here(), "this CPU cannot run the {isa} kernels");
+    match isa {
+        Isa::Plain => &PLAIN,
+        #[cfg(target_arch = "x86_64")]
+        Isa::Avx2 => &avx2::KERNELS,
+        #[cfg(target_arch = "x86_64")]
+        Isa::Avx512 => &avx512::KERNELS,
+        #[cfg(target_arch = "aarch64")]
+        Isa::Neon => &NEON,
+        _ => unreachable!("{isa} runs here (asserted) but has no kernels for this target"),
     }
-    out
+}
+
+/// Every path this CPU can run, the plain one first: for tests.
+pub fn runnable() -> Vec<(Isa, &'static Kernels)> {
+    Isa::runnable().into_iter().map(|i| (i, of(i))).collect()
 }
 
 #[cfg(test)]

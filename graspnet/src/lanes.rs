@@ -1,5 +1,5 @@
 //! A block of [`LANES`] f32 in registers, for the loops of [`crate::conv_kernels`]: plain
-//! arrays, AVX-512, or two AVX2 registers; and buffers aligned for block loads.
+//! arrays, AVX-512, two AVX2 registers or four NEON ones; and buffers aligned for block loads.
 
 /// Values per block: one AVX-512 register of f32.
 pub const LANES: usize = 16;
@@ -7,7 +7,11 @@ pub const LANES: usize = 16;
 /// A block of [`LANES`] f32 in registers. The loops are written once over this; each
 /// instruction set gets its own (the compiler, left to vectorise plain arrays, vectorised
 /// across taps with gathers instead).
-pub trait Lanes: Copy {
+///
+/// Crate-private with its x86 implementations: their safe methods run AVX2 or AVX-512
+/// instructions, so they may only be named inside functions compiled for those instructions,
+/// which `conv_kernels::of` hands out only where the CPU has them.
+pub(crate) trait Lanes: Copy {
     fn zero() -> Self;
     fn splat(v: f32) -> Self;
     fn load(s: &[f32]) -> Self;
@@ -23,7 +27,7 @@ pub trait Lanes: Copy {
 }
 
 #[derive(Clone, Copy)]
-pub struct Plain([f32; LANES]);
+pub(crate) struct Plain([f32; LANES]);
 
 impl Lanes for Plain {
     #[inline(always)]
@@ -56,16 +60,16 @@ impl Lanes for Plain {
 }
 
 #[cfg(target_arch = "x86_64")]
-pub mod x86 {
+pub(crate) mod x86 {
     use super::{LANES, Lanes};
     use std::arch::x86_64::*;
 
     #[derive(Clone, Copy)]
-    pub struct Avx512(__m512);
+    pub(crate) struct Avx512(__m512);
 
-    // SAFETY (every unsafe below): these are only compiled into functions that enable the
-    // instruction set, which run only where the CPU has it (`best`); every load and store
-    // is of LANES values, checked against the slice first.
+    // SAFETY (every unsafe below): these are only named in functions that enable the
+    // instruction set, handed out only where the CPU has it (`conv_kernels::of`); every load
+    // and store is of LANES values, checked against the slice first.
     impl Lanes for Avx512 {
         #[inline(always)]
         fn zero() -> Self {
@@ -119,7 +123,7 @@ pub mod x86 {
     }
 
     #[derive(Clone, Copy)]
-    pub struct Avx2(__m256, __m256);
+    pub(crate) struct Avx2(__m256, __m256);
 
     impl Lanes for Avx2 {
         #[inline(always)]
@@ -157,6 +161,71 @@ pub mod x86 {
             let mut v = [0f32; LANES];
             self.store(&mut v);
             v.iter().sum()
+        }
+    }
+}
+
+#[cfg(target_arch = "aarch64")]
+pub(crate) mod arm {
+    use super::{LANES, Lanes};
+    use std::arch::aarch64::*;
+
+    /// Four NEON registers. NEON is part of every aarch64 CPU (the target's baseline), so
+    /// this needs no run-time check.
+    #[derive(Clone, Copy)]
+    pub(crate) struct Neon([float32x4_t; 4]);
+
+    // SAFETY (every unsafe below): loads and stores of LANES values, checked against the
+    // slice first; the rest is arithmetic the target always has.
+    impl Lanes for Neon {
+        #[inline(always)]
+        fn zero() -> Self {
+            Self::splat(0.0)
+        }
+        #[inline(always)]
+        fn splat(v: f32) -> Self {
+            Neon([unsafe { vdupq_n_f32(v) }; 4])
+        }
+        #[inline(always)]
+        fn load(s: &[f32]) -> Self {
+            assert!(s.len() >= LANES);
+            let p = s.as_ptr();
+            unsafe {
+                Neon([
+                    vld1q_f32(p),
+                    vld1q_f32(p.add(4)),
+                    vld1q_f32(p.add(8)),
+                    vld1q_f32(p.add(12)),
+                ])
+            }
+        }
+        #[inline(always)]
+        fn store(self, s: &mut [f32]) {
+            assert!(s.len() >= LANES);
+            let p = s.as_mut_ptr();
+            unsafe {
+                vst1q_f32(p, self.0[0]);
+                vst1q_f32(p.add(4), self.0[1]);
+                vst1q_f32(p.add(8), self.0[2]);
+                vst1q_f32(p.add(12), self.0[3]);
+            }
+        }
+        #[inline(always)]
+        fn mac(self, a: Self, b: Self) -> Self {
+            let [s, a, b] = [self.0, a.0, b.0];
+            unsafe {
+                Neon([
+                    vfmaq_f32(s[0], a[0], b[0]),
+                    vfmaq_f32(s[1], a[1], b[1]),
+                    vfmaq_f32(s[2], a[2], b[2]),
+                    vfmaq_f32(s[3], a[3], b[3]),
+                ])
+            }
+        }
+        #[inline(always)]
+        fn sum(self) -> f32 {
+            let v = self.0;
+            unsafe { vaddvq_f32(vaddq_f32(vaddq_f32(v[0], v[1]), vaddq_f32(v[2], v[3]))) }
         }
     }
 }

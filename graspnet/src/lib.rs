@@ -9,6 +9,7 @@
 //! - [`symmetry`]: rotations under which the object looks the same
 //! - [`model`]: the network; [`hand_net`], [`hand_conv`], [`step`]: its training step on the
 //!   CPU, by hand; [`train`], [`reptile`]: the recipes
+//! - [`isa`]: which instruction set the hand-written kernels run on (`GRASPNET_KERNELS`)
 //! - [`export`]: ONNX with metadata, checked against tract; [`card`]: the model card
 //! - [`eval`]: the paper's evaluation protocol; [`plot`]: curves and activation overlays
 //! - [`verify`]: after training, the model read as the servo reads it on the cell's frames
@@ -22,7 +23,8 @@ pub mod frame;
 pub mod hand_conv;
 pub mod hand_net;
 pub mod hard;
-pub mod lanes;
+pub mod isa;
+mod lanes;
 pub mod likeness;
 pub mod model;
 pub mod outline;

@@ -130,6 +130,9 @@ enum Command {
         #[arg(long, requires = "demos")]
         object: Option<String>,
     },
+    /// Say which instruction sets the hand-written kernels can run on this CPU, and which one
+    /// they run (the best, or the one `GRASPNET_KERNELS` names: plain, avx2, avx512).
+    Kernels,
     /// Show the rotations under which an object's demonstration looks the same.
     Symmetry {
         #[arg(long)]
@@ -242,6 +245,7 @@ fn main() -> anyhow::Result<()> {
     let cli = Cli::parse();
     let device = device(&cli.device)?;
     match cli.command {
+        Command::Kernels => println!("{}", graspnet::isa::summary()),
         Command::Bench {
             steps,
             batch,
@@ -250,7 +254,13 @@ fn main() -> anyhow::Result<()> {
             object,
         } => {
             let t = graspnet::bench::training_steps(&device, steps, batch, warmup);
-            let mut out = serde_json::json!({"framework": format!("burn 0.22 {}", cli.device), "median_ms": t.median_ms, "total_s": t.total_s});
+            let mut out = serde_json::json!({
+                "framework": format!("graspnet, {} kernels", graspnet::isa::Isa::chosen()),
+                "median_ms": t.median_ms,
+                "total_s": t.total_s,
+                "cpu": graspnet::isa::cpu_model(),
+                "kernels": graspnet::isa::Isa::chosen().name(),
+            });
             if let (Some(demos), Some(object)) = (demos, object) {
                 let (target, others) = split(load_all(&demos)?, &object, &demos)?;
                 let parts = graspnet::bench::iteration_parts(&target, &others, batch, &device);
