@@ -9,6 +9,7 @@
 //! the point-at-a-time path.
 
 use crate::frame::Frame;
+use crate::isa::Isa;
 
 pub const BLOCK: usize = 16;
 
@@ -72,31 +73,117 @@ mod avx512 {
     }
 
     pub fn kernel(frame: &Frame, u: &[f32; BLOCK], v: &[f32; BLOCK], out: [&mut [f32]; 3]) {
-        // SAFETY: `best` hands this out only where the CPU has AVX-512.
+        // SAFETY: `of` hands this out only where the CPU has AVX-512.
         unsafe { gathered(frame, u, v, out) }
     }
 }
 
-/// The kernel for the best instruction set this CPU has.
-pub fn best() -> Kernel {
-    static BEST: std::sync::OnceLock<Kernel> = std::sync::OnceLock::new();
-    *BEST.get_or_init(|| {
-        #[cfg(target_arch = "x86_64")]
-        if std::is_x86_feature_detected!("avx512f") {
-            return avx512::kernel;
+#[cfg(target_arch = "x86_64")]
+mod avx2 {
+    use super::{BLOCK, Frame};
+    use std::arch::x86_64::*;
+
+    const HALF: usize = BLOCK / 2;
+
+    /// avx512::gathered, as two halves of eight points.
+    #[target_feature(enable = "avx2")]
+    fn gathered(frame: &Frame, us: &[f32; BLOCK], vs: &[f32; BLOCK], out: [&mut [f32]; 3]) {
+        let (w, h) = (frame.width, frame.height);
+        let [r, g, b] = out;
+        assert!(
+            r.len() >= BLOCK && g.len() >= BLOCK && b.len() >= BLOCK,
+            "an output block"
+        );
+        if w * h * 3 > i32::MAX as usize {
+            return super::plain(frame, us, vs, [r, g, b]);
         }
-        plain
-    })
+        // SAFETY: loads of HALF values at 0 and HALF of arrays of BLOCK; the gathers read
+        // cells (x0 + {0, 1}, y0 + {0, 1}) of each plane, inside the frame by the check
+        // before them; the stores write HALF values at 0 and HALF of outputs of BLOCK or more.
+        // A second half with a point near the edge sends the whole block the plain way,
+        // which writes over the first.
+        unsafe {
+            for start in [0, HALF] {
+                let (u, v) = (
+                    _mm256_loadu_ps(us.as_ptr().add(start)),
+                    _mm256_loadu_ps(vs.as_ptr().add(start)),
+                );
+                let (u0, v0) = (_mm256_floor_ps(u), _mm256_floor_ps(v));
+                let inside = _mm256_and_ps(
+                    _mm256_and_ps(
+                        _mm256_cmp_ps::<_CMP_GE_OQ>(u0, _mm256_setzero_ps()),
+                        _mm256_cmp_ps::<_CMP_LE_OQ>(u0, _mm256_set1_ps(w as f32 - 2.0)),
+                    ),
+                    _mm256_and_ps(
+                        _mm256_cmp_ps::<_CMP_GE_OQ>(v0, _mm256_setzero_ps()),
+                        _mm256_cmp_ps::<_CMP_LE_OQ>(v0, _mm256_set1_ps(h as f32 - 2.0)),
+                    ),
+                );
+                if _mm256_movemask_ps(inside) != 0xff {
+                    return super::plain(frame, us, vs, [r, g, b]);
+                }
+                let (fu, fv) = (_mm256_sub_ps(u, u0), _mm256_sub_ps(v, v0));
+                let (x0, y0) = (_mm256_cvttps_epi32(u0), _mm256_cvttps_epi32(v0));
+                let at = _mm256_add_epi32(_mm256_mullo_epi32(y0, _mm256_set1_epi32(w as i32)), x0);
+                let (one, down) = (_mm256_set1_epi32(1), _mm256_set1_epi32(w as i32));
+                let (at_r, at_d) = (_mm256_add_epi32(at, one), _mm256_add_epi32(at, down));
+                let at_dr = _mm256_add_epi32(at_d, one);
+                let outs = [r.as_mut_ptr(), g.as_mut_ptr(), b.as_mut_ptr()];
+                for (plane, o) in frame.data.chunks_exact(w * h).zip(outs) {
+                    let p = plane.as_ptr();
+                    let top = lerp(
+                        _mm256_i32gather_ps::<4>(p, at),
+                        _mm256_i32gather_ps::<4>(p, at_r),
+                        fu,
+                    );
+                    let bottom = lerp(
+                        _mm256_i32gather_ps::<4>(p, at_d),
+                        _mm256_i32gather_ps::<4>(p, at_dr),
+                        fu,
+                    );
+                    _mm256_storeu_ps(o.add(start), lerp(top, bottom, fv));
+                }
+            }
+        }
+    }
+
+    /// `a + (b - a) * f`, unfused, as the point-at-a-time code.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn lerp(a: __m256, b: __m256, f: __m256) -> __m256 {
+        _mm256_add_ps(a, _mm256_mul_ps(_mm256_sub_ps(b, a), f))
+    }
+
+    pub fn kernel(frame: &Frame, u: &[f32; BLOCK], v: &[f32; BLOCK], out: [&mut [f32]; 3]) {
+        // SAFETY: `of` hands this out only where the CPU has AVX2.
+        unsafe { gathered(frame, u, v, out) }
+    }
 }
 
-/// Every kernel this CPU can run, the plain one first: for tests.
-pub fn runnable() -> Vec<Kernel> {
-    let mut out: Vec<Kernel> = vec![plain];
-    #[cfg(target_arch = "x86_64")]
-    if std::is_x86_feature_detected!("avx512f") {
-        out.push(avx512::kernel);
+/// The kernel of the path [`Isa::chosen`] names.
+pub fn best() -> Kernel {
+    of(Isa::chosen())
+}
+
+/// A path's kernel. Panics where the CPU cannot run it.
+pub fn of(isa: Isa) -> Kernel {
+    assert!(isa.runs_here(), "this CPU cannot run the {isa} sampler");
+    match isa {
+        // No NEON code: the plain loops, compiled for NEON, are its path.
+        Isa::Plain | Isa::Neon => plain,
+        #[cfg(target_arch = "x86_64")]
+        Isa::Avx2 => avx2::kernel,
+        #[cfg(target_arch = "x86_64")]
+        Isa::Avx512 => avx512::kernel,
+        #[cfg(not(target_arch = "x86_64"))]
+        _ => unreachable!("{isa} runs here (asserted) but is not an x86-64 path"),
     }
-    out
+}
+
+/// Every path this CPU can run that has code of its own, the plain one first: for tests.
+pub fn runnable() -> Vec<(Isa, Kernel)> {
+    let own = Isa::runnable().into_iter().filter(|i| *i != Isa::Neon);
+    own.map(|i| (i, of(i))).collect()
 }
 
 #[cfg(test)]
@@ -129,14 +216,48 @@ mod tests {
                     p
                 })
                 .collect();
-            for kernel in runnable() {
+            for (isa, kernel) in runnable() {
                 let mut out = [[0f32; BLOCK]; 3];
                 let [r, g, b] = &mut out;
                 kernel(&frame, &us, &vs, [r, g, b]);
                 for (l, w) in want.iter().enumerate() {
                     let got = [out[0][l], out[1][l], out[2][l]];
-                    assert_eq!(got.map(f32::to_bits), w.map(f32::to_bits), "block {k}, point {l}");
+                    assert_eq!(
+                        got.map(f32::to_bits),
+                        w.map(f32::to_bits),
+                        "{isa}: block {k}, point {l}"
+                    );
                 }
+            }
+        }
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::test_runner::Config::with_cases(128))]
+
+        /// Random frames from 1 px a side and blocks of points from inside to far outside:
+        /// every path gives the point-at-a-time samples, bit for bit.
+        #[test]
+        fn random_frames_and_points_give_the_plain_samples_on_every_path(
+            (width, height) in (1usize..30, 1usize..30),
+            start in (-40f32..70.0, -40f32..70.0),
+            step in (-2f32..2.0, -2f32..2.0),
+            seed in 0usize..1000,
+        ) {
+            let data = (0..3 * width * height).map(|i| ((i * 7919 + seed) % 1009) as f32 / 1009.0).collect();
+            let frame = Frame { width, height, data };
+            let us: [f32; BLOCK] = std::array::from_fn(|l| start.0 + step.0 * l as f32);
+            let vs: [f32; BLOCK] = std::array::from_fn(|l| start.1 + step.1 * l as f32);
+            let (_, plain) = runnable()[0];
+            let mut want = [[0f32; BLOCK]; 3];
+            let [r, g, b] = &mut want;
+            plain(&frame, &us, &vs, [r, g, b]);
+            for (isa, kernel) in runnable() {
+                let mut got = [[f32::NAN; BLOCK]; 3];
+                let [r, g, b] = &mut got;
+                kernel(&frame, &us, &vs, [r, g, b]);
+                let same = got.iter().flatten().zip(want.iter().flatten()).all(|(a, b)| a.to_bits() == b.to_bits());
+                proptest::prop_assert!(same, "{}x{}: {} differs", width, height, isa);
             }
         }
     }

@@ -11,6 +11,7 @@
 //! dozen products, written out.
 
 use crate::hand_conv::{Conv, Scratch, Weights};
+use crate::isa::Isa;
 use crate::model::CROP;
 use rayon::prelude::*;
 use std::ops::Range;
@@ -344,16 +345,42 @@ fn pool_and_score(
     w: usize,
     denser: usize,
 ) -> (usize, usize, Vec<f32>) {
-    // Plain loops, compiled again for AVX-512 where the CPU has it: SSE2's four lanes are
-    // the default target's.
+    pool_and_score_on(Isa::chosen(), p, x, h, w, denser)
+}
+
+/// [`pool_and_score`] on a path: plain loops, compiled again for AVX2 and AVX-512 (SSE2's
+/// four lanes are the default target's). The same operations, unfused, on every path.
+fn pool_and_score_on(
+    isa: Isa,
+    p: &[&[f32]; 12],
+    x: &[f32],
+    h: usize,
+    w: usize,
+    denser: usize,
+) -> (usize, usize, Vec<f32>) {
+    assert!(isa.runs_here(), "this CPU cannot run the {isa} pool");
     #[cfg(target_arch = "x86_64")]
-    if std::is_x86_feature_detected!("avx512f") {
-        #[target_feature(enable = "avx512f")]
-        fn wide(p: &[&[f32]; 12], x: &[f32], h: usize, w: usize, denser: usize) -> (usize, usize, Vec<f32>) {
+    {
+        #[target_feature(enable = "avx2,fma")]
+        fn avx2(p: &[&[f32]; 12], x: &[f32], h: usize, w: usize, denser: usize) -> (usize, usize, Vec<f32>) {
             pool_and_score_in(p, x, h, w, denser)
         }
-        // SAFETY: the CPU has AVX-512 (checked).
-        return unsafe { wide(p, x, h, w, denser) };
+        #[target_feature(enable = "avx512f,fma")]
+        fn avx512(
+            p: &[&[f32]; 12],
+            x: &[f32],
+            h: usize,
+            w: usize,
+            denser: usize,
+        ) -> (usize, usize, Vec<f32>) {
+            pool_and_score_in(p, x, h, w, denser)
+        }
+        match isa {
+            // SAFETY: the CPU has the features (asserted).
+            Isa::Avx2 => return unsafe { avx2(p, x, h, w, denser) },
+            Isa::Avx512 => return unsafe { avx512(p, x, h, w, denser) },
+            Isa::Plain | Isa::Neon => {}
+        }
     }
     pool_and_score_in(p, x, h, w, denser)
 }
@@ -486,5 +513,36 @@ mod tests {
             loss(0, -30.0).1.is_normal(),
             "a merely confident crop still counts"
         );
+    }
+
+    #[test]
+    fn the_pool_and_score_give_the_plain_loops_bits_on_every_path() {
+        let values = |n: usize, k: usize| -> Vec<f32> {
+            (0..n).map(|i| ((i * k) % 101) as f32 / 50.0 - 1.0).collect()
+        };
+        let (w8, b9, w10, b11) = (
+            values(HIDDEN * FEATURES, 37),
+            values(HIDDEN, 11),
+            values(HIDDEN, 13),
+            [0.3],
+        );
+        let empty: &[f32] = &[];
+        let p = [
+            empty, empty, empty, empty, empty, empty, empty, empty, &w8, &b9, &w10, &b11,
+        ];
+        for (h, w, denser) in [(5, 5, 1), (13, 29, 2), (40, 9, 2), (9, 9, 1)] {
+            let x = values(FEATURES * h * w, 7919);
+            let want = pool_and_score_on(Isa::Plain, &p, &x, h, w, denser);
+            // NEON runs the plain loops here.
+            for isa in Isa::runnable().into_iter().filter(|i| *i != Isa::Neon) {
+                let got = pool_and_score_on(isa, &p, &x, h, w, denser);
+                assert_eq!((got.0, got.1), (want.0, want.1), "{isa}: {h}x{w}");
+                let same = got.2.iter().zip(&want.2).all(|(a, b)| a.to_bits() == b.to_bits());
+                assert!(
+                    same && got.2.len() == want.2.len(),
+                    "{isa}: {h}x{w} differs from plain"
+                );
+            }
+        }
     }
 }

@@ -20,6 +20,7 @@
 
 use crate::View;
 use graspnet::hand_conv::Conv;
+use graspnet::isa::Isa;
 use std::ops::Range;
 
 /// The frame, a pixel to a word: R | G << 8 | B << 16.
@@ -41,13 +42,7 @@ impl Packed {
             rgb.len()
         );
         let mut px = vec![0; rgb.len() / 3];
-        #[cfg(target_arch = "x86_64")]
-        if std::is_x86_feature_detected!("avx512vbmi") && std::is_x86_feature_detected!("avx512bw") {
-            // SAFETY: the CPU has the features (checked).
-            unsafe { avx512::pack(rgb, &mut px) };
-            return Self { width, height, px };
-        }
-        pack(rgb, &mut px);
+        pack_on(Isa::chosen(), rgb, &mut px);
         Self { width, height, px }
     }
 
@@ -84,6 +79,21 @@ fn weights(fx: f32, fy: f32, gain: f32) -> [f32; 4] {
     ]
 }
 
+/// [`pack`] on a path (AVX-512's needs VBMI too, or it packs as AVX2's).
+fn pack_on(isa: Isa, rgb: &[u8], px: &mut [u32]) {
+    assert!(isa.runs_here(), "this CPU cannot run the {isa} pack");
+    #[cfg(target_arch = "x86_64")]
+    match isa {
+        // SAFETY (both): the CPU has the features (asserted and checked).
+        Isa::Avx512 if std::is_x86_feature_detected!("avx512vbmi") => {
+            return unsafe { avx512::pack(rgb, px) };
+        }
+        Isa::Avx512 | Isa::Avx2 => return unsafe { avx2::pack(rgb, px) },
+        Isa::Plain | Isa::Neon => {}
+    }
+    pack(rgb, px)
+}
+
 /// Each pixel's three bytes into a word: a frame's worth, once a call, before the views.
 fn pack(rgb: &[u8], px: &mut [u32]) {
     for (w, p) in px.iter_mut().zip(rgb.chunks_exact(3)) {
@@ -101,8 +111,6 @@ fn reflect(i: i64, n: usize) -> usize {
     let m = i.rem_euclid(2 * n);
     (if m >= n { 2 * n - 1 - m } else { m }) as usize
 }
-
-const BLOCK: usize = 16;
 
 /// One row of a view: where its pixels fall in the frame, and the normalisation.
 #[derive(Clone, Copy)]
@@ -168,8 +176,10 @@ fn plain(f: &Packed, row: &Row, [r, g, b]: [&mut [f32]; 3]) {
 mod avx512 {
     //! No closures in here: a closure does not inherit its function's target features, and
     //! every intrinsic in it becomes a call (graspnet's conv_kernels found this at 25x).
-    use super::{BLOCK, Packed, Row};
+    use super::{Packed, Row};
     use std::arch::x86_64::*;
+
+    const BLOCK: usize = 16;
 
     /// Whether every lane's `x` is within one frame of `[0, n)`: -n <= x <= 2n - 2.
     #[target_feature(enable = "avx512f")]
@@ -501,22 +511,354 @@ mod avx512 {
     }
 }
 
-fn best() -> Kernel {
-    #[cfg(target_arch = "x86_64")]
-    if std::is_x86_feature_detected!("avx512f") && std::is_x86_feature_detected!("avx512bw") {
-        return avx512::kernel;
+#[cfg(target_arch = "x86_64")]
+mod avx2 {
+    //! The AVX-512 path's method on eight lanes: compares and blends for its masks. No
+    //! closures in here, for the same reason.
+    use super::{Packed, Row};
+    use std::arch::x86_64::*;
+
+    const LANES: usize = 8;
+
+    /// Whether every lane's `x` is within one frame of `[0, n)`: -n <= x <= 2n - 2.
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    fn within(x: __m256, n: f32) -> bool {
+        let low = _mm256_cmp_ps::<_CMP_GE_OQ>(x, _mm256_set1_ps(-n));
+        let high = _mm256_cmp_ps::<_CMP_LE_OQ>(x, _mm256_set1_ps(2.0 * n - 2.0));
+        _mm256_movemask_ps(_mm256_and_ps(low, high)) == 0xff
     }
-    plain
+
+    /// super::reflect, for indices within one frame of `[0, n)`.
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    fn reflect(i: __m256i, n: usize) -> __m256i {
+        let below = _mm256_cmpgt_epi32(_mm256_setzero_si256(), i);
+        let i = _mm256_blendv_epi8(i, _mm256_sub_epi32(_mm256_set1_epi32(-1), i), below);
+        let above = _mm256_cmpgt_epi32(i, _mm256_set1_epi32(n as i32 - 1));
+        _mm256_blendv_epi8(i, _mm256_sub_epi32(_mm256_set1_epi32(2 * n as i32 - 1), i), above)
+    }
+
+    /// Byte `c` of each word, as a float (the fourth byte is 0).
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    fn channel(p: __m256i, c: u32) -> __m256 {
+        _mm256_cvtepi32_ps(match c {
+            0 => _mm256_and_si256(p, _mm256_set1_epi32(0xff)),
+            1 => {
+                // The second byte of each word to its first, zeros above: one shuffle (its
+                // indices count within 16-byte lanes).
+                let [a, b, c, d] = [0x8080_8001u32, 0x8080_8005, 0x8080_8009, 0x8080_800d];
+                let [a, b, c, d] = [a as i32, b as i32, c as i32, d as i32];
+                _mm256_shuffle_epi8(p, _mm256_setr_epi32(a, b, c, d, a, b, c, d))
+            }
+            _ => _mm256_srli_epi32::<16>(p),
+        })
+    }
+
+    /// Where 8 frame points fall: their cells' top-left corners and the fractions past them.
+    struct Cells {
+        u0: __m256,
+        v0: __m256,
+        x0: __m256i,
+        y0: __m256i,
+        fx: __m256,
+        fy: __m256,
+    }
+
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    fn cells(u: __m256, v: __m256) -> Cells {
+        let (u0, v0) = (_mm256_floor_ps(u), _mm256_floor_ps(v));
+        Cells {
+            u0,
+            v0,
+            x0: _mm256_cvttps_epi32(u0),
+            y0: _mm256_cvttps_epi32(v0),
+            fx: _mm256_sub_ps(u, u0),
+            fy: _mm256_sub_ps(v, v0),
+        }
+    }
+
+    /// Whether every cell and its right and lower neighbours are inside the frame, and their
+    /// indices exact as floats (below 2^24). Signed compares: a cell far out converts to
+    /// i32::MIN, which is below 0.
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    fn inside(f: &Packed, at: &Cells) -> bool {
+        if f.width < 2 || f.height < 2 || f.px.len() > 1 << 24 {
+            return false;
+        }
+        let (w, h) = (f.width as i32 - 1, f.height as i32 - 1);
+        let minus = _mm256_set1_epi32(-1);
+        let x = _mm256_and_si256(
+            _mm256_cmpgt_epi32(at.x0, minus),
+            _mm256_cmpgt_epi32(_mm256_set1_epi32(w), at.x0),
+        );
+        let y = _mm256_and_si256(
+            _mm256_cmpgt_epi32(at.y0, minus),
+            _mm256_cmpgt_epi32(_mm256_set1_epi32(h), at.y0),
+        );
+        _mm256_movemask_epi8(_mm256_and_si256(x, y)) == -1
+    }
+
+    /// avx512::samples, for 8 frame points.
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    fn samples(
+        f: &Packed,
+        u: __m256,
+        v: __m256,
+        norm: (f32, f32),
+        runs: Option<(__m256i, usize)>,
+    ) -> [__m256; 3] {
+        let at = cells(u, v);
+        if inside(f, &at) {
+            // SAFETY (both): the cells are inside (checked).
+            let n = match runs {
+                Some((steps, step)) => unsafe { row_runs(f, &at, steps, step) },
+                None => unsafe { gathers(f, &at) },
+            };
+            return mix(n, &at, norm);
+        }
+        let near = within(at.u0, f.width as f32) && within(at.v0, f.height as f32);
+        if near && f.px.len() <= i32::MAX as usize {
+            return mix(mirrored(f, &at), &at, norm);
+        }
+        one_by_one(f, u, v, norm)
+    }
+
+    /// The four neighbours (top-left, top-right, bottom-left, bottom-right) of cells inside
+    /// the frame, by gathers.
+    ///
+    /// # Safety
+    /// The cells must be [`inside`].
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    unsafe fn gathers(f: &Packed, at: &Cells) -> [__m256i; 4] {
+        // Exact in floats: whole numbers below 2^24 (inside).
+        let i = _mm256_cvttps_epi32(_mm256_fmadd_ps(at.v0, _mm256_set1_ps(f.width as f32), at.u0));
+        let p = f.px.as_ptr() as *const i32;
+        // SAFETY: cells and their right and lower neighbours inside the frame (the caller's
+        // promise).
+        unsafe {
+            [
+                _mm256_i32gather_epi32::<4>(p, i),
+                _mm256_i32gather_epi32::<4>(p.add(1), i),
+                _mm256_i32gather_epi32::<4>(p.add(f.width), i),
+                _mm256_i32gather_epi32::<4>(p.add(f.width + 1), i),
+            ]
+        }
+    }
+
+    /// The four neighbours of cells within one frame of it, mirrored in.
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    fn mirrored(f: &Packed, at: &Cells) -> [__m256i; 4] {
+        let one = _mm256_set1_epi32(1);
+        let (xa, xb) = (
+            reflect(at.x0, f.width),
+            reflect(_mm256_add_epi32(at.x0, one), f.width),
+        );
+        let (ya, yb) = (
+            reflect(at.y0, f.height),
+            reflect(_mm256_add_epi32(at.y0, one), f.height),
+        );
+        let width = _mm256_set1_epi32(f.width as i32);
+        let (ra, rb) = (_mm256_mullo_epi32(ya, width), _mm256_mullo_epi32(yb, width));
+        let p = f.px.as_ptr() as *const i32;
+        // SAFETY: mirrored cells, inside the frame: every point is within one frame of it
+        // (the caller's check), where one reflection brings it in.
+        unsafe {
+            [
+                _mm256_i32gather_epi32::<4>(p, _mm256_add_epi32(ra, xa)),
+                _mm256_i32gather_epi32::<4>(p, _mm256_add_epi32(ra, xb)),
+                _mm256_i32gather_epi32::<4>(p, _mm256_add_epi32(rb, xa)),
+                _mm256_i32gather_epi32::<4>(p, _mm256_add_epi32(rb, xb)),
+            ]
+        }
+    }
+
+    /// The bilinear mix of the neighbours' channels, normalised: super::Packed::sample.
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    fn mix(n: [__m256i; 4], at: &Cells, (gain, bias): (f32, f32)) -> [__m256; 3] {
+        let gain = _mm256_set1_ps(gain);
+        let lower = _mm256_mul_ps(at.fy, gain);
+        let upper = _mm256_sub_ps(gain, lower);
+        let weights = [
+            _mm256_fnmadd_ps(upper, at.fx, upper),
+            _mm256_mul_ps(upper, at.fx),
+            _mm256_fnmadd_ps(lower, at.fx, lower),
+            _mm256_mul_ps(lower, at.fx),
+        ];
+        let mut out = [_mm256_set1_ps(bias); 3];
+        for (c, sum) in (0..3).zip(&mut out) {
+            for (p, w) in n.iter().zip(&weights) {
+                *sum = _mm256_fmadd_ps(channel(*p, c), *w, *sum);
+            }
+        }
+        out
+    }
+
+    /// Points farther out than one frame, one at a time (Packed::sample).
+    #[target_feature(enable = "avx2,fma")]
+    fn one_by_one(f: &Packed, u: __m256, v: __m256, norm: (f32, f32)) -> [__m256; 3] {
+        let (mut us, mut vs) = ([0f32; LANES], [0f32; LANES]);
+        // SAFETY: LANES floats into arrays of LANES.
+        unsafe {
+            _mm256_storeu_ps(us.as_mut_ptr(), u);
+            _mm256_storeu_ps(vs.as_mut_ptr(), v);
+        }
+        let mut out = [[0f32; LANES]; 3];
+        for l in 0..LANES {
+            let p = f.sample((us[l], vs[l]), norm);
+            for c in 0..3 {
+                out[c][l] = p[c];
+            }
+        }
+        // SAFETY: LANES floats from arrays of LANES.
+        unsafe {
+            [
+                _mm256_loadu_ps(out[0].as_ptr()),
+                _mm256_loadu_ps(out[1].as_ptr()),
+                _mm256_loadu_ps(out[2].as_ptr()),
+            ]
+        }
+    }
+
+    /// An unturned row's neighbours: where every lane's cell is every `step`th word from the
+    /// first lane's on one frame row, loads instead of gathers.
+    ///
+    /// # Safety
+    /// The cells must be [`inside`].
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    unsafe fn row_runs(f: &Packed, at: &Cells, steps: __m256i, step: usize) -> [__m256i; 4] {
+        let first = (_mm256_cvtsi256_si32(at.x0), _mm256_cvtsi256_si32(at.y0));
+        let same_x = _mm256_cmpeq_epi32(at.x0, _mm256_add_epi32(_mm256_set1_epi32(first.0), steps));
+        let same_y = _mm256_cmpeq_epi32(at.y0, _mm256_set1_epi32(first.1));
+        // SAFETY (both): the cells are inside (the caller's promise). A run's loads read from
+        // its first lane's cell to its last lane's right neighbour, on that row and the next.
+        if _mm256_movemask_epi8(_mm256_and_si256(same_x, same_y)) != -1 {
+            return unsafe { gathers(f, at) };
+        }
+        let start = first.1 as usize * f.width + first.0 as usize;
+        unsafe {
+            let top = runs(f.px.as_ptr().add(start), step);
+            let bottom = runs(f.px.as_ptr().add(start + f.width), step);
+            [top[0], top[1], bottom[0], bottom[1]]
+        }
+    }
+
+    /// The words `at[step * l]` and `at[step * l + 1]` of the 8 lanes `l`, for a step of 1
+    /// or 2.
+    ///
+    /// # Safety
+    /// Words up to `at[step * 7 + 1]` must be readable.
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    unsafe fn runs(at: *const u32, step: usize) -> [__m256i; 2] {
+        // SAFETY: the caller's promise; step 1 reads 9 words, step 2 reads 16.
+        unsafe {
+            if step == 1 {
+                let left = _mm256_loadu_si256(at as *const _);
+                return [left, _mm256_loadu_si256(at.add(1) as *const _)];
+            }
+            // Each half's even words into its low 128 bits and odd into its high, then the
+            // two halves' lows (the even words) and highs (the odd).
+            let split = _mm256_setr_epi32(0, 2, 4, 6, 1, 3, 5, 7);
+            let lo = _mm256_permutevar8x32_epi32(_mm256_loadu_si256(at as *const _), split);
+            let hi = _mm256_permutevar8x32_epi32(_mm256_loadu_si256(at.add(LANES) as *const _), split);
+            [
+                _mm256_permute2x128_si256::<0x20>(lo, hi),
+                _mm256_permute2x128_si256::<0x31>(lo, hi),
+            ]
+        }
+    }
+
+    #[target_feature(enable = "avx2,fma")]
+    fn gathered(f: &Packed, row: &Row, mut out: [&mut [f32]; 3]) {
+        let n = out[0].len();
+        assert!(out.iter().all(|o| o.len() == n), "three channels of a row");
+        // Row::point, eight at a time.
+        let iota = _mm256_setr_ps(0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0);
+        let steps = _mm256_mul_ps(iota, _mm256_set1_ps(row.step as f32));
+        let last = _mm256_set1_ps(row.last as f32);
+        let (c, s) = (_mm256_set1_ps(row.c), _mm256_set1_ps(row.s));
+        let (u0, v0) = (_mm256_set1_ps(row.u), _mm256_set1_ps(row.v));
+        let runs = match row.s == 0.0 && (row.step == 1 || row.step == 2) {
+            true => Some((_mm256_cvttps_epi32(steps), row.step)),
+            false => None,
+        };
+        for j in (0..n).step_by(LANES) {
+            // Whole numbers below 2^24, exact as floats.
+            let first = _mm256_set1_ps((row.first + row.step * j) as f32);
+            let xs = _mm256_min_ps(_mm256_add_ps(first, steps), last);
+            let (u, v) = (_mm256_fmadd_ps(c, xs, u0), _mm256_fnmadd_ps(s, xs, v0));
+            let values = samples(f, u, v, (row.gain, row.bias), runs);
+            let lanes = (n - j).min(LANES);
+            for (value, o) in values.into_iter().zip(&mut out) {
+                let mut block = [0f32; LANES];
+                // SAFETY: LANES floats into an array of LANES.
+                unsafe { _mm256_storeu_ps(block.as_mut_ptr(), value) };
+                o[j..j + lanes].copy_from_slice(&block[..lanes]);
+            }
+        }
+    }
+
+    /// super::pack, four pixels (12 bytes) at a time to a byte shuffle.
+    #[target_feature(enable = "avx2,fma")]
+    pub fn pack(rgb: &[u8], px: &mut [u32]) {
+        assert_eq!(rgb.len(), 3 * px.len(), "three bytes a pixel");
+        let spread = _mm_setr_epi8(0, 1, 2, -1, 3, 4, 5, -1, 6, 7, 8, -1, 9, 10, 11, -1);
+        // Each load reads 16 bytes for 12: the last pixels go the plain way.
+        let quads = rgb.len().saturating_sub(4) / 12;
+        for q in 0..quads {
+            // SAFETY: for q < quads, 12q + 16 <= rgb.len(): the load's bytes lie inside `rgb`,
+            // and words 4q..4q + 4 inside `px` (4q + 4 <= rgb.len() / 3).
+            unsafe {
+                let bytes = _mm_loadu_si128(rgb.as_ptr().add(12 * q) as *const _);
+                _mm_storeu_si128(
+                    px.as_mut_ptr().add(4 * q) as *mut _,
+                    _mm_shuffle_epi8(bytes, spread),
+                );
+            }
+        }
+        super::pack(&rgb[12 * quads..], &mut px[4 * quads..]);
+    }
+
+    pub fn kernel(f: &Packed, row: &Row, out: [&mut [f32]; 3]) {
+        // SAFETY: `of` hands this out only where the CPU has AVX2 and FMA.
+        unsafe { gathered(f, row, out) }
+    }
 }
 
-/// Every kernel this CPU can run, the plain one first: for tests.
-#[cfg(test)]
-fn runnable() -> Vec<Kernel> {
-    let mut out: Vec<Kernel> = vec![plain];
-    if !std::ptr::fn_addr_eq(best(), plain as Kernel) {
-        out.push(best());
+/// The kernel of the path [`Isa::chosen`] names.
+fn best() -> Kernel {
+    of(Isa::chosen())
+}
+
+/// A path's kernel. Panics where the CPU cannot run it.
+fn of(isa: Isa) -> Kernel {
+    assert!(isa.runs_here(), "this CPU cannot run the {isa} views");
+    match isa {
+        // No NEON code: the plain loops, compiled for NEON, are its path.
+        Isa::Plain | Isa::Neon => plain,
+        #[cfg(target_arch = "x86_64")]
+        Isa::Avx2 => avx2::kernel,
+        #[cfg(target_arch = "x86_64")]
+        Isa::Avx512 => avx512::kernel,
+        #[cfg(not(target_arch = "x86_64"))]
+        _ => unreachable!("{isa} runs here (asserted) but is not an x86-64 path"),
     }
-    out
+}
+
+/// Every path this CPU can run that has code of its own, the plain one first: for tests.
+#[cfg(test)]
+fn runnable() -> Vec<(Isa, Kernel)> {
+    let own = Isa::runnable().into_iter().filter(|i| *i != Isa::Neon);
+    own.map(|i| (i, of(i))).collect()
 }
 
 /// Writes `view` of `frame`, normalised (`x * gain + bias` for a byte x), into `out` (planar,
@@ -618,13 +960,13 @@ mod tests {
                 .map(|(a, b)| (*a as f64 - b).abs())
                 .fold(0.0, f64::max);
             assert!(far < 1e-3, "{view:?}: {far} from the exact samples");
-            for kernel in runnable() {
+            for (isa, kernel) in runnable() {
                 let mut got = vec![0f32; n];
                 view_with(kernel, &f, &view, norm, &mut got);
                 let same = got.iter().zip(&want).all(|(a, b)| a.to_bits() == b.to_bits());
                 assert!(
                     same,
-                    "{view:?}: a kernel differs from the point-at-a-time samples"
+                    "{view:?}: the {isa} kernel differs from the point-at-a-time samples"
                 );
             }
         }
@@ -702,15 +1044,72 @@ mod tests {
                     deg,
                 };
                 let want = point_at_a_time(&f, &view, norm);
-                for kernel in runnable() {
+                for (isa, kernel) in runnable() {
                     let mut got = vec![0f32; want.len()];
                     view_with(kernel, &f, &view, norm, &mut got);
                     let same = got.iter().zip(&want).all(|(a, b)| a.to_bits() == b.to_bits());
                     assert!(
                         same,
-                        "{w}x{h} frame, {view:?}: a kernel differs from the plain samples"
+                        "{w}x{h} frame, {view:?}: the {isa} kernel differs from the plain samples"
                     );
                 }
+            }
+        }
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::test_runner::Config::with_cases(64))]
+
+        /// Random frames from 1 px a side, views of any turn anywhere from inside to far
+        /// outside: every path gives the point-at-a-time samples, bit for bit.
+        #[test]
+        fn random_frames_and_views_give_the_plain_samples_on_every_path(
+            (w, h) in (1usize..40, 1usize..40),
+            size in (1usize..48, 1usize..12),
+            reference in (-20f32..60.0, -20f32..20.0),
+            at in (-150f32..150.0, -150f32..150.0),
+            far in proptest::sample::select(vec![1f32, 1.0, 1.0, 30.0, 1e4]),
+            deg in -180f32..180.0,
+            seed in 0usize..1000,
+        ) {
+            let rgb: Vec<u8> = (0..3 * w * h).map(|i| ((i * 7919 + seed * 31) % 251) as u8).collect();
+            let f = Packed::new(w, h, &rgb);
+            let view = View { size, reference, at: (at.0 * far, at.1 * far), deg };
+            let norm = (1.0 / 255.0 / 0.25, -2.0);
+            let want = point_at_a_time(&f, &view, norm);
+            for (isa, kernel) in runnable() {
+                let mut got = vec![f32::NAN; want.len()];
+                view_with(kernel, &f, &view, norm, &mut got);
+                let same = got.iter().zip(&want).all(|(a, b)| a.to_bits() == b.to_bits());
+                proptest::prop_assert!(same, "{}x{} frame, {:?}: {} differs", w, h, view, isa);
+            }
+        }
+    }
+
+    #[test]
+    fn the_largest_frame_the_limits_allow_is_sampled_to_its_far_corner_on_every_path() {
+        // 4096 x 4096: 2^24 pixels, where a cell's index is still exact as a float.
+        let side = crate::MAX_SIDE;
+        let rgb: Vec<u8> = (0..3 * side * side).map(|i| (i % 253) as u8).collect();
+        let f = Packed::new(side, side, &rgb);
+        let norm = (1.0 / 255.0, 0.0);
+        for (at, deg) in [
+            ((4095.5, 4095.5), 0.0),
+            ((4094.7, 4090.2), 30.0),
+            ((4096.0, 0.0), -90.0),
+        ] {
+            let view = View {
+                size: (48, 16),
+                reference: (24.0, 8.0),
+                at,
+                deg,
+            };
+            let want = point_at_a_time(&f, &view, norm);
+            for (isa, kernel) in runnable() {
+                let mut got = vec![f32::NAN; want.len()];
+                view_with(kernel, &f, &view, norm, &mut got);
+                let same = got.iter().zip(&want).all(|(a, b)| a.to_bits() == b.to_bits());
+                assert!(same, "{view:?}: the {isa} kernel differs from the plain samples");
             }
         }
     }
@@ -766,13 +1165,19 @@ mod tests {
     }
 
     #[test]
-    fn a_frame_packs_a_pixel_to_a_word() {
-        let f = frame();
-        let rgb: Vec<u8> = (0..3 * 97 * 61).map(|i| ((i * 7919) % 251) as u8).collect();
-        assert_eq!(f.px.len(), 97 * 61);
-        for (i, w) in f.px.iter().enumerate() {
-            let want = rgb[3 * i] as u32 | (rgb[3 * i + 1] as u32) << 8 | (rgb[3 * i + 2] as u32) << 16;
-            assert_eq!(*w, want, "pixel {i}");
+    fn a_frame_packs_a_pixel_to_a_word_on_every_path() {
+        // Lengths around each path's block (4 and 16 pixels), so that every tail is met.
+        for pixels in (0..40).chain([97 * 61]) {
+            let rgb: Vec<u8> = (0..3 * pixels).map(|i| ((i * 7919) % 251) as u8).collect();
+            for (isa, _) in runnable() {
+                let mut px = vec![u32::MAX; pixels];
+                pack_on(isa, &rgb, &mut px);
+                for (i, w) in px.iter().enumerate() {
+                    let want =
+                        rgb[3 * i] as u32 | (rgb[3 * i + 1] as u32) << 8 | (rgb[3 * i + 2] as u32) << 16;
+                    assert_eq!(*w, want, "{isa}, {pixels} pixels: pixel {i}");
+                }
+            }
         }
     }
 
