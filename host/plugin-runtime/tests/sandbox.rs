@@ -156,3 +156,69 @@ fn compiled_components_are_cached_on_disk() {
     let third = plugin_runtime::Runtime::new(Some(d)).unwrap();
     assert!(!third.load(&wasm("template-match")).unwrap().from_cache);
 }
+
+#[test]
+fn hostile_frames_and_views_at_the_inference_import_get_answers_or_reasons_and_the_host_lives() {
+    // A network the host runs natively (graspnet's export, untrained), asked by a plugin for
+    // maps of 1-px frames, views far outside, frames whose bytes do not match their size...
+    let mut meta = graspnet::export::geometry_metadata();
+    meta.push(("object".into(), "untrained".into()));
+    let device = burn::prelude::Device::flex();
+    let onnx = graspnet::export::to_onnx(&graspnet::model::GraspNet::new(&device), &meta);
+    let (rt, loaded) = misbehave();
+    let mut l = limits();
+    // The cases run in one call: time is not what this test is about.
+    l.call_budget = Duration::from_secs(20);
+    let mut p = rt.instantiate(loaded, l, &onnx, "hostile-views").unwrap();
+    let report = match p.step(&frame()) {
+        Err(PluginError::Failed { message, .. }) => message,
+        other => panic!("the plugin's report, not {other:?}"),
+    };
+    let answer = |case: &str| -> &str {
+        let prefix = format!("{case}: ");
+        report
+            .lines()
+            .find_map(|l| l.strip_prefix(prefix.as_str()))
+            .unwrap_or_else(|| panic!("no answer for {case} in:\n{report}"))
+    };
+    // Degenerate but valid: the frame mirrored, every value a sigmoid's.
+    for case in [
+        "1x1",
+        "1x480 far",
+        "480x1 edge",
+        "2x3 turned",
+        "4096x2 straddling",
+    ] {
+        let a = answer(case);
+        let (cells, range) = a
+            .strip_prefix("ok 1 maps of ")
+            .and_then(|r| r.split_once(" cells "))
+            .unwrap_or_else(|| panic!("{case}: {a}"));
+        assert!(cells.parse::<usize>().unwrap() > 0, "{case}: {a}");
+        let (low, high) = range.split_once("..").unwrap();
+        let (low, high): (f32, f32) = (low.parse().unwrap(), high.parse().unwrap());
+        assert!(
+            (0.0..=1.0).contains(&low) && (0.0..=1.0).contains(&high) && low <= high,
+            "{case}: {a}"
+        );
+    }
+    // Refused, saying why.
+    for (case, why) in [
+        ("short bytes", "has 48 bytes, found 47"),
+        ("long bytes", "has 48 bytes, found 49"),
+        ("zero side", "each side must be"),
+        ("side past the limit", "each side must be"),
+        ("empty view", "each side must be"),
+        ("not a number", "non-finite or absurd"),
+        ("infinite turn", "non-finite or absurd"),
+        ("absurd place", "non-finite or absurd"),
+        ("too many views", "at most 32"),
+        ("too many pixels", "view pixels in one call"),
+    ] {
+        let a = answer(case);
+        assert!(a.starts_with("error ") && a.contains(why), "{case}: {a}");
+    }
+    // And the host goes on serving plugins.
+    let (r, _) = step_with("ok");
+    assert!(r.unwrap().seen);
+}

@@ -2,11 +2,13 @@
 //! `config` asks: `trap`, `loop` (never returns), `bomb` (allocates without end), `nan`
 //! (answers NaN), `error` (returns an error), `read` (tries to open a host file),
 //! `configure-loop` (never returns from configure), `turn` (centred, but turned 20 degrees
-//! the negative way, every step: the servo turns the tool without end); anything else: a
-//! well-formed action.
+//! the negative way, every step: the servo turns the tool without end), `hostile-views`
+//! (calls the host's inference import with degenerate and hostile frames and views, see
+//! [`hostile`]); anything else: a well-formed action.
 //! The `model` bytes are echoed back as the score's tenths, so a test can tell versions apart;
 //! `count` also answers, as `du`, how many steps this instance has taken, this one included.
 
+use cellhost::vision::inference::{Model, View};
 use std::cell::RefCell;
 
 wit_bindgen::generate!({ path: "../../wit", world: "vision-plugin" });
@@ -14,6 +16,7 @@ wit_bindgen::generate!({ path: "../../wit", world: "vision-plugin" });
 thread_local! {
     static MODE: RefCell<(String, f32)> = const { RefCell::new((String::new(), 0.0)) };
     static STEPS: RefCell<u32> = const { RefCell::new(0) };
+    static MODEL: RefCell<Vec<u8>> = const { RefCell::new(Vec::new()) };
 }
 
 struct Plugin;
@@ -39,6 +42,7 @@ impl Guest for Plugin {
         }
         let score = model.first().map_or(0.0, |b| *b as f32 / 10.0);
         MODE.with(|m| *m.borrow_mut() = (config, score));
+        MODEL.with(|m| *m.borrow_mut() = model);
         Ok(())
     }
 
@@ -82,6 +86,7 @@ impl Guest for Plugin {
                 ..action(0.9)
             }),
             "error" => Err("misbehave: asked to fail".into()),
+            "hostile-views" => Err(hostile()),
             "read" => match std::fs::read("/etc/hostname") {
                 Ok(bytes) => Err(format!("read {} bytes of a host file", bytes.len())),
                 Err(e) => {
@@ -106,6 +111,109 @@ impl Guest for Plugin {
             offset: 62.0,
         })
     }
+}
+
+/// Each case's answer from the host, a line each: `<case>: ok <n> maps of <cells> cells
+/// <lowest>..<highest>`
+/// or `<case>: error <the host's reason>`; the test reads them back.
+fn hostile() -> String {
+    let onnx = MODEL.with(|m| m.borrow().clone());
+    let model = match Model::load(&onnx) {
+        Ok(m) => m,
+        Err(e) => return format!("load: error {e}"),
+    };
+    let frame = |width: u32, height: u32, bytes: usize| Frame {
+        width,
+        height,
+        rgb: (0..bytes).map(|i| (i * 37 % 251) as u8).collect(),
+        stamp_ns: 1,
+    };
+    let view = |width: u32, height: u32, at: (f32, f32), deg: f32| View {
+        width,
+        height,
+        reference_u: width as f32 / 2.0,
+        reference_v: height as f32 / 2.0,
+        at_u: at.0,
+        at_v: at.1,
+        deg,
+    };
+    let cases: Vec<(&str, Frame, Vec<View>)> = vec![
+        ("1x1", frame(1, 1, 3), vec![view(128, 128, (0.0, 0.0), 0.0)]),
+        (
+            "1x480 far",
+            frame(1, 480, 1440),
+            vec![view(128, 128, (1e5, -1e5), 33.0)],
+        ),
+        (
+            "480x1 edge",
+            frame(480, 1, 1440),
+            vec![view(160, 130, (-0.5, 0.5), 0.0)],
+        ),
+        (
+            "2x3 turned",
+            frame(2, 3, 18),
+            vec![view(140, 130, (1.0, 1.5), -71.0)],
+        ),
+        (
+            "4096x2 straddling",
+            frame(4096, 2, 3 * 8192),
+            vec![view(200, 128, (4095.5, 0.0), 90.0)],
+        ),
+        (
+            "short bytes",
+            frame(4, 4, 47),
+            vec![view(64, 64, (2.0, 2.0), 0.0)],
+        ),
+        ("long bytes", frame(4, 4, 49), vec![view(64, 64, (2.0, 2.0), 0.0)]),
+        ("zero side", frame(0, 480, 0), vec![view(64, 64, (2.0, 2.0), 0.0)]),
+        (
+            "side past the limit",
+            frame(4097, 1, 3 * 4097),
+            vec![view(64, 64, (2.0, 2.0), 0.0)],
+        ),
+        ("empty view", frame(4, 4, 48), vec![view(0, 64, (2.0, 2.0), 0.0)]),
+        (
+            "not a number",
+            frame(4, 4, 48),
+            vec![view(64, 64, (f32::NAN, 2.0), 0.0)],
+        ),
+        (
+            "infinite turn",
+            frame(4, 4, 48),
+            vec![view(64, 64, (2.0, 2.0), f32::INFINITY)],
+        ),
+        (
+            "absurd place",
+            frame(4, 4, 48),
+            vec![view(64, 64, (2e6, 2.0), 0.0)],
+        ),
+        (
+            "too many views",
+            frame(4, 4, 48),
+            (0..33).map(|_| view(64, 64, (2.0, 2.0), 0.0)).collect(),
+        ),
+        (
+            "too many pixels",
+            frame(4, 4, 48),
+            vec![view(4096, 4096, (2.0, 2.0), 0.0)],
+        ),
+    ];
+    let mut out = String::new();
+    for (name, frame, views) in cases {
+        let line = match model.maps(&frame, &views) {
+            Ok(maps) => {
+                let values = maps.iter().flat_map(|m| m.values.iter().copied());
+                let (low, high) = values.fold((f32::INFINITY, f32::NEG_INFINITY), |(l, h), v| {
+                    (l.min(v), h.max(v))
+                });
+                let cells: usize = maps.iter().map(|m| m.values.len()).sum();
+                format!("ok {} maps of {cells} cells {low}..{high}", maps.len())
+            }
+            Err(e) => format!("error {e}"),
+        };
+        out += &format!("{name}: {line}\n");
+    }
+    out
 }
 
 export!(Plugin);
