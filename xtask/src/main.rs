@@ -97,6 +97,12 @@ fn test(extra: &[String]) -> anyhow::Result<()> {
     // alone, without the dev-dependencies' features, they made `cargo test` rebuild zenoh,
     // burn, tract and wasmtime's WASI a second time (20 more minutes of a cold build here).
     util::cargo(&["build", "--workspace", "--bins", "--tests", "--examples"])?;
+    // The kernel tests run every instruction set this CPU has against the plain loops; say
+    // which those are, and which the suite cannot test here.
+    let kernels = std::process::Command::new("target/debug/graspnet")
+        .arg("kernels")
+        .output()?;
+    print!("test: {}", String::from_utf8_lossy(&kernels.stdout));
     let mut args: Vec<&str> = vec!["test", "--workspace"];
     if !extra.is_empty() {
         args.push("--");

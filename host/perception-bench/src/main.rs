@@ -163,6 +163,7 @@ fn main() -> anyhow::Result<()> {
     // that the tracking steps are what is timed. vision_grasp runs its GraspNet both ways: by
     // tract inside the component, and by the host through the `inference` import.
     let whole = "track_radius_px: 0\nconfidence_floor: 0";
+    let host = format!("host inference on {}", graspnet::isa::Isa::chosen());
     let runs_of: [(&str, Vec<u8>, String, &str); 5] = [
         (
             "vision_grasp",
@@ -180,13 +181,13 @@ fn main() -> anyhow::Result<()> {
             "vision_grasp",
             onnx.clone(),
             format!("{whole}\ninference: host"),
-            "whole frame, host inference",
+            &format!("whole frame, {host}"),
         ),
         (
             "vision_grasp",
             onnx.clone(),
             "confidence_floor: 0\ninference: host".into(),
-            "tracking, host inference",
+            &format!("tracking, {host}"),
         ),
         (
             "template_match",

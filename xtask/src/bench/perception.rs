@@ -19,6 +19,11 @@ pub fn run(root: &Path) -> anyhow::Result<()> {
         .args(["export", "--seed", "0", "--out"])
         .arg(&model))?;
     let frame = root.join("graspnet/tests/fixtures/demos/red_cube/frame.png");
+    // The CPU and the kernel path the host's inference runs (GRASPNET_KERNELS forces one).
+    print!(
+        "{}",
+        output(Command::new(root.join("target/release/graspnet")).arg("kernels"))?
+    );
 
     let (python, script) = (
         root.join(".venv/bin/python"),

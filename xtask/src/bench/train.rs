@@ -36,6 +36,7 @@ pub fn run(root: &Path) -> anyhow::Result<()> {
     )?;
     let torch_step = torch(100, 10)?;
     let (b, t) = (ms(&burn_step)?, ms(&torch_step)?);
+    println!("  CPU {}", burn_step["cpu"].as_str().unwrap_or("?"));
     println!("  {:<28} {b:>8.1} ms", name(&burn_step));
     println!("  {:<28} {t:>8.1} ms", name(&torch_step));
     println!("  ratio burn / pytorch          {:>8.2}x", b / t);
