@@ -131,7 +131,7 @@ pub fn train_and_export(
         .iter()
         .map(|v| (v - crate::model::PIXEL_MEAN) / crate::model::PIXEL_STD)
         .collect();
-    debug_assert_eq!(crop.len(), 3 * CROP * CROP);
+    assert_eq!(crop.len(), 3 * CROP * CROP);
     let (onnx, diff) = export_checked(
         &outcome.model,
         &metadata,
