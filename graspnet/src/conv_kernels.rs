@@ -48,7 +48,13 @@ fn blocks<V: Lanes, const B: usize>(
 ) {
     let mut acc = [[V::zero(); GROUP]; B];
     for (t, &start) in starts.iter().enumerate() {
-        let v: [V; B] = std::array::from_fn(|b| V::load(&x[start + q + b * LANES..]));
+        // Not `array::from_fn`: its closure runs inside core's code, which has not the
+        // caller's instruction set, and every load there became a call (AVX2's whole
+        // search 145 -> 75 ms).
+        let mut v = [V::zero(); B];
+        for (b, v) in v.iter_mut().enumerate() {
+            *v = V::load(&x[start + q + b * LANES..]);
+        }
         let wt = &w[t * GROUP..(t + 1) * GROUP];
         for c in 0..GROUP {
             let wc = V::splat(wt[c]);
@@ -206,6 +212,169 @@ macro_rules! compiled_for {
 compiled_for!(avx512, Avx512, "avx512f,fma");
 compiled_for!(avx2, Avx2, "avx2,fma");
 
+/// [`forward`] for AVX2's sixteen registers: the generic loop's 3 blocks x 8 channels of two
+/// registers each are 48 sums, and spilling them made AVX2's search 5x AVX-512's. Here four
+/// channels at a time over up to three runs of 8 cells: at most 12 sums, 3 inputs and a
+/// weight. The same fused products in the same order of taps: the generic loop's bits.
+#[cfg(target_arch = "x86_64")]
+mod avx2_forward {
+    use super::{GROUP, LANES};
+    use std::arch::x86_64::*;
+
+    const RUN: usize = 8;
+    const MAX_RUNS: usize = 2;
+
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) fn forward(w: &[f32], starts: &[usize], x: &[f32], span: usize, out: &mut [f32]) {
+        assert!(span.is_multiple_of(LANES), "a span of whole blocks");
+        assert!(
+            w.len() >= starts.len() * GROUP && out.len() >= GROUP * span,
+            "weights and outputs"
+        );
+        assert!(
+            starts.iter().all(|&s| s + span <= x.len()),
+            "every tap's run inside the input"
+        );
+        let mut q = 0;
+        while q < span {
+            let runs = ((span - q) / RUN).min(MAX_RUNS);
+            // SAFETY: cells q..q + RUN * runs <= span of every tap's run, of the weights and
+            // of every output row (asserted above).
+            unsafe {
+                match runs {
+                    3 => chunk::<3>(w, starts, x, span, q, out),
+                    2 => chunk::<2>(w, starts, x, span, q, out),
+                    _ => chunk::<1>(w, starts, x, span, q, out),
+                }
+            }
+            q += RUN * runs;
+        }
+    }
+
+    /// # Safety
+    /// Cells `q..q + RUN * R` must lie within `span`, and the sizes be as `forward` asserts.
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    unsafe fn chunk<const R: usize>(
+        w: &[f32],
+        starts: &[usize],
+        x: &[f32],
+        span: usize,
+        q: usize,
+        out: &mut [f32],
+    ) {
+        for c0 in [0, GROUP / 2] {
+            let mut acc = [[_mm256_setzero_ps(); R]; GROUP / 2];
+            for (t, &start) in starts.iter().enumerate() {
+                let mut v = [_mm256_setzero_ps(); R];
+                for (r, v) in v.iter_mut().enumerate() {
+                    // SAFETY: the caller's promise.
+                    *v = unsafe { _mm256_loadu_ps(x.as_ptr().add(start + q + RUN * r)) };
+                }
+                for (c, acc) in acc.iter_mut().enumerate() {
+                    // SAFETY: t < starts.len(), c0 + c < GROUP: inside `w` (asserted).
+                    let wc = _mm256_set1_ps(unsafe { *w.get_unchecked(t * GROUP + c0 + c) });
+                    for (a, v) in acc.iter_mut().zip(&v) {
+                        *a = _mm256_fmadd_ps(wc, *v, *a);
+                    }
+                }
+            }
+            for (c, acc) in acc.iter().enumerate() {
+                for (r, a) in acc.iter().enumerate() {
+                    // SAFETY: the caller's promise.
+                    unsafe { _mm256_storeu_ps(out.as_mut_ptr().add((c0 + c) * span + q + RUN * r), *a) };
+                }
+            }
+        }
+    }
+}
+
+/// [`weight_gradient`] for AVX2's sixteen registers: the generic loop's 3 taps x 8 channels
+/// of two registers are 48 sums. Here two taps and four channels at a time, over runs of 8
+/// cells: 8 sums, 2 inputs and a gradient block. [`CHUNK`] cells at a time, as the generic
+/// loop, so that the gradient rows every tap reads again stay in the L1 cache.
+#[cfg(target_arch = "x86_64")]
+mod avx2_weight_gradient {
+    use super::{CHUNK, GROUP, LANES, SUMS};
+    use std::arch::x86_64::*;
+
+    const RUN: usize = 8;
+    const HALF: usize = GROUP / 2;
+
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) fn weight_gradient(dy: &[f32], starts: &[usize], x: &[f32], span: usize, dw: &mut [f32]) {
+        assert!(span.is_multiple_of(LANES), "a span of whole blocks");
+        assert!(
+            dy.len() >= GROUP * span && dw.len() >= starts.len() * GROUP,
+            "gradients"
+        );
+        assert!(
+            starts.iter().all(|&s| s + span <= x.len()),
+            "every tap's run inside the input"
+        );
+        // The running sums of each tap and channel, RUN lanes each, between chunks; an odd
+        // last tap is paired with itself, into sums of its own that are not read.
+        let taps = starts.len().next_multiple_of(2);
+        let mut sums = SUMS.take();
+        sums.clear();
+        sums.resize(taps * GROUP * RUN, 0.0);
+        for first in (0..span).step_by(CHUNK) {
+            let cells = first..(first + CHUNK).min(span);
+            for (pair, taps) in starts.chunks(2).enumerate() {
+                let (a, b) = (taps[0], taps[taps.len() - 1]);
+                for c0 in [0, HALF] {
+                    let sums = &mut sums[2 * pair * GROUP * RUN..][..2 * GROUP * RUN];
+                    let mut acc = [[_mm256_setzero_ps(); HALF]; 2];
+                    for (k, acc) in acc.iter_mut().enumerate() {
+                        for (c, a) in acc.iter_mut().enumerate() {
+                            let sum = &sums[(k * GROUP + c0 + c) * RUN..][..RUN];
+                            // SAFETY: RUN values from a slice of RUN.
+                            *a = unsafe { _mm256_loadu_ps(sum.as_ptr()) };
+                        }
+                    }
+                    for q in cells.clone().step_by(RUN) {
+                        // SAFETY: q + RUN <= span: inside each tap's run and each gradient row
+                        // (asserted above).
+                        unsafe {
+                            let v = [
+                                _mm256_loadu_ps(x.as_ptr().add(a + q)),
+                                _mm256_loadu_ps(x.as_ptr().add(b + q)),
+                            ];
+                            let [first, second] = &mut acc;
+                            for (c, (s0, s1)) in first.iter_mut().zip(second).enumerate() {
+                                let d = _mm256_loadu_ps(dy.as_ptr().add((c0 + c) * span + q));
+                                *s0 = _mm256_fmadd_ps(d, v[0], *s0);
+                                *s1 = _mm256_fmadd_ps(d, v[1], *s1);
+                            }
+                        }
+                    }
+                    for (k, acc) in acc.iter().enumerate() {
+                        for (c, a) in acc.iter().enumerate() {
+                            let sum = &mut sums[(k * GROUP + c0 + c) * RUN..][..RUN];
+                            // SAFETY: RUN values into a slice of RUN.
+                            unsafe { _mm256_storeu_ps(sum.as_mut_ptr(), *a) };
+                        }
+                    }
+                }
+            }
+        }
+        for (sum, d) in sums.chunks_exact(RUN).zip(dw.iter_mut()) {
+            *d = sum.iter().sum();
+        }
+        SUMS.set(sums);
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+const AVX2: Kernels = Kernels {
+    // SAFETY: handed out by `of` only where the CPU has AVX2 and FMA.
+    forward: |w, s, x, span, out| unsafe { avx2_forward::forward(w, s, x, span, out) },
+    weight_gradient: |dy, s, x, span, dw| unsafe {
+        avx2_weight_gradient::weight_gradient(dy, s, x, span, dw)
+    },
+    ..avx2::KERNELS
+};
+
 /// NEON is the aarch64 target's baseline: no target feature to enable, nothing to check.
 #[cfg(target_arch = "aarch64")]
 const NEON: Kernels = Kernels {
@@ -232,7 +401,7 @@ pub fn of(isa: Isa) -> &'static Kernels {
     match isa {
         Isa::Plain => &PLAIN,
         #[cfg(target_arch = "x86_64")]
-        Isa::Avx2 => &avx2::KERNELS,
+        Isa::Avx2 => &AVX2,
         #[cfg(target_arch = "x86_64")]
         Isa::Avx512 => &avx512::KERNELS,
         #[cfg(target_arch = "aarch64")]

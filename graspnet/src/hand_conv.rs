@@ -594,11 +594,18 @@ mod tests {
 
     #[test]
     fn the_layer_and_its_gradients_are_burns() {
+        // A small layer, and one whose span is longer than a weight-gradient chunk.
+        for (height, width) in [(17, 20), (80, 76)] {
+            layer_and_gradients_against_burn(height, width);
+        }
+    }
+
+    fn layer_and_gradients_against_burn(height: usize, width: usize) {
         let conv = Conv {
             c_in: 3,
             c_out: 4,
-            height: 17,
-            width: 20,
+            height,
+            width,
             kernel: 5,
             stride: 2,
         };
@@ -608,12 +615,13 @@ mod tests {
             (0..len).map(|i| ((i * m) % 101) as f32 / 50.0 - 1.0).collect()
         };
         let (xv, wv, bv, gv) = (
-            values(n * 3 * 17 * 20, 37),
+            values(n * 3 * height * width, 37),
             values(4 * 3 * 25, 53),
             values(4, 13),
             values(n * 4 * oh * ow, 71),
         );
-        let x = Tensor::<4>::from_data(TensorData::new(xv.clone(), [n, 3, 17, 20]), &device).require_grad();
+        let x = Tensor::<4>::from_data(TensorData::new(xv.clone(), [n, 3, height, width]), &device)
+            .require_grad();
         let w = Tensor::<4>::from_data(TensorData::new(wv.clone(), [4, 3, 5, 5]), &device).require_grad();
         let bias = Tensor::<1>::from_data(TensorData::new(bv.clone(), [4]), &device);
         let g = Tensor::<4>::from_data(TensorData::new(gv.clone(), [n, 4, oh, ow]), &device);
@@ -654,12 +662,17 @@ mod tests {
             }
             for ((name, got), want) in [("y", y), ("dx", dx), ("dw", dw)].into_iter().zip(&want) {
                 assert_eq!(got.len(), want.len(), "{set} {name}");
+                // Off by at most 1e-4, or 1e-4 of the value where it is above 1 (the long
+                // layer's weight gradient sums 4,000 products a weight).
                 let worst = got
                     .iter()
                     .zip(want)
-                    .map(|(a, b)| (a - b).abs())
+                    .map(|(a, b)| (a - b).abs() / b.abs().max(1.0))
                     .fold(0f32, f32::max);
-                assert!(worst < 1e-4, "{set} {name}: off by {worst}");
+                assert!(
+                    worst < 1e-4,
+                    "{set} {name}, {height}x{width}: off by {worst} (relative)"
+                );
             }
         }
     }
