@@ -47,11 +47,19 @@ impl Packed {
     }
 
     /// One point, bilinearly and normalised (`x * gain + bias` for a byte x), as the vector
-    /// path computes it: the same operations in the same order, fused where it fuses them.
-    fn sample(&self, (u, v): (f32, f32), (gain, bias): (f32, f32)) -> [f32; 3] {
-        let (x0, y0) = (u.floor(), v.floor());
-        let weights = weights(u - x0, v - y0, gain);
-        let (x0, y0) = (x0 as i64, y0 as i64);
+    /// paths compute it: the same operations in the same order, fused where they fuse them.
+    /// The reference every vector path equals bit for bit.
+    fn sample(&self, at: (f32, f32), norm: (f32, f32)) -> [f32; 3] {
+        self.sample_as::<true>(at, norm)
+    }
+
+    /// [`Self::sample`], its multiply-adds fused or not. Unfused is the plain path's: without
+    /// FMA hardware (baseline x86-64) `mul_add` is a library call, and the plain views took
+    /// 17 ms a view, 12x AVX2's. Unfused differs from fused by a rounding (tested: 1e-5).
+    #[inline(always)]
+    fn sample_as<const FUSED: bool>(&self, (u, v): (f32, f32), (gain, bias): (f32, f32)) -> [f32; 3] {
+        let (x0, y0) = (floor(u), floor(v));
+        let weights = weights::<FUSED>(u - x0 as f32, v - y0 as f32, gain);
         let (w, h) = (self.width, self.height);
         let xs = [reflect(x0, w), reflect(x0 + 1, w)];
         let ys = [reflect(y0, h), reflect(y0 + 1, h)];
@@ -62,19 +70,34 @@ impl Packed {
             at(xs[0], ys[1]),
             at(xs[1], ys[1]),
         ];
-        std::array::from_fn(|c| (0..4).fold(bias, |sum, k| corners[k][c].mul_add(weights[k], sum)))
+        std::array::from_fn(|c| (0..4).fold(bias, |sum, k| mad::<FUSED>(corners[k][c], weights[k], sum)))
     }
+}
+
+/// `a * b + c`, fused or not.
+#[inline(always)]
+fn mad<const FUSED: bool>(a: f32, b: f32, c: f32) -> f32 {
+    if FUSED { a.mul_add(b, c) } else { a * b + c }
+}
+
+/// `x.floor()` as an integer: `f32::floor` is a library call on baseline x86-64. Exact for
+/// every coordinate a view can reach (checked to be within 1e6 and finite).
+#[inline(always)]
+fn floor(x: f32) -> i64 {
+    let t = x as i64;
+    if (t as f32) > x { t - 1 } else { t }
 }
 
 /// The bilinear weights of a point `fx, fy` past its cell's corner, scaled by `gain`: top-left,
 /// top-right, bottom-left, bottom-right. Once a point, for all three channels.
-fn weights(fx: f32, fy: f32, gain: f32) -> [f32; 4] {
+#[inline(always)]
+fn weights<const FUSED: bool>(fx: f32, fy: f32, gain: f32) -> [f32; 4] {
     let lower = fy * gain;
     let upper = gain - lower;
     [
-        (-upper).mul_add(fx, upper),
+        mad::<FUSED>(-upper, fx, upper),
         upper * fx,
-        (-lower).mul_add(fx, lower),
+        mad::<FUSED>(-lower, fx, lower),
         lower * fx,
     ]
 }
@@ -106,7 +129,12 @@ fn unpack(p: u32) -> [f32; 3] {
 }
 
 /// Mirror index into [0, n): ... 2 1 0 | 0 1 2 ... n-1 | n-1 n-2 ...
+#[inline(always)]
 fn reflect(i: i64, n: usize) -> usize {
+    if (0..n as i64).contains(&i) {
+        // Most points: no division.
+        return i as usize;
+    }
     let n = n as i64;
     let m = i.rem_euclid(2 * n);
     (if m >= n { 2 * n - 1 - m } else { m }) as usize
@@ -154,10 +182,11 @@ impl Row {
         }
     }
 
-    /// The frame point under the row's `l`th pixel, as the vector path computes it.
+    /// The frame point under the row's `l`th pixel, as every path computes it: unfused, so
+    /// that the plain path falls on the same points without FMA hardware.
     fn point(&self, l: usize) -> (f32, f32) {
         let x = (self.first + self.step * l).min(self.last) as f32;
-        (self.c.mul_add(x, self.u), (-self.s).mul_add(x, self.v))
+        (self.c * x + self.u, self.v - self.s * x)
     }
 }
 
@@ -167,7 +196,7 @@ type Kernel = fn(&Packed, &Row, [&mut [f32]; 3]);
 
 fn plain(f: &Packed, row: &Row, [r, g, b]: [&mut [f32]; 3]) {
     for l in 0..r.len() {
-        let p = f.sample(row.point(l), (row.gain, row.bias));
+        let p = f.sample_as::<false>(row.point(l), (row.gain, row.bias));
         (r[l], g[l], b[l]) = (p[0], p[1], p[2]);
     }
 }
@@ -421,7 +450,11 @@ mod avx512 {
             // Whole numbers below 2^24, exact as floats.
             let first = _mm512_set1_ps((row.first + row.step * j) as f32);
             let xs = _mm512_min_ps(_mm512_add_ps(first, steps), last);
-            let (u, v) = (_mm512_fmadd_ps(c, xs, u0), _mm512_fnmadd_ps(s, xs, v0));
+            // Row::point: unfused.
+            let (u, v) = (
+                _mm512_add_ps(_mm512_mul_ps(c, xs), u0),
+                _mm512_sub_ps(v0, _mm512_mul_ps(s, xs)),
+            );
             let values = samples(f, u, v, (row.gain, row.bias), fetch);
             let lanes = (n - j).min(BLOCK);
             let mask = (u32::MAX >> (32 - lanes)) as u16;
@@ -795,7 +828,11 @@ mod avx2 {
             // Whole numbers below 2^24, exact as floats.
             let first = _mm256_set1_ps((row.first + row.step * j) as f32);
             let xs = _mm256_min_ps(_mm256_add_ps(first, steps), last);
-            let (u, v) = (_mm256_fmadd_ps(c, xs, u0), _mm256_fnmadd_ps(s, xs, v0));
+            // Row::point: unfused.
+            let (u, v) = (
+                _mm256_add_ps(_mm256_mul_ps(c, xs), u0),
+                _mm256_sub_ps(v0, _mm256_mul_ps(s, xs)),
+            );
             let values = samples(f, u, v, (row.gain, row.bias), runs);
             let lanes = (n - j).min(LANES);
             for (value, o) in values.into_iter().zip(&mut out) {
@@ -918,7 +955,7 @@ mod tests {
     }
 
     #[test]
-    fn every_kernel_gives_the_point_at_a_time_samples_bit_for_bit() {
+    fn every_kernel_gives_the_point_at_a_time_samples() {
         let f = frame();
         // Inside, across the edges, in the mirrored border, and farther out than one frame.
         let views = [
@@ -963,7 +1000,7 @@ mod tests {
             for (isa, kernel) in runnable() {
                 let mut got = vec![0f32; n];
                 view_with(kernel, &f, &view, norm, &mut got);
-                let same = got.iter().zip(&want).all(|(a, b)| a.to_bits() == b.to_bits());
+                let same = agrees(isa, &got, &want);
                 assert!(
                     same,
                     "{view:?}: the {isa} kernel differs from the point-at-a-time samples"
@@ -972,8 +1009,18 @@ mod tests {
         }
     }
 
-    /// The view sampled one point at a time (`Packed::sample`): the reference every kernel
-    /// must equal bit for bit.
+    /// Whether a path's samples are the reference's as it promises: bit for bit on a vector
+    /// path (fused as the reference is), within 1e-5 on the plain one (unfused).
+    fn agrees(isa: Isa, got: &[f32], want: &[f32]) -> bool {
+        got.len() == want.len()
+            && got.iter().zip(want).all(|(a, b)| match isa {
+                Isa::Plain => (a - b).abs() <= 1e-5,
+                _ => a.to_bits() == b.to_bits(),
+            })
+    }
+
+    /// The view sampled one point at a time (`Packed::sample`): the reference every vector
+    /// kernel must equal bit for bit, and the plain one to a rounding.
     fn point_at_a_time(f: &Packed, view: &View, norm: (f32, f32)) -> Vec<f32> {
         let (w, h) = view.size;
         let mut want = vec![0f32; 3 * w * h];
@@ -1047,10 +1094,10 @@ mod tests {
                 for (isa, kernel) in runnable() {
                     let mut got = vec![0f32; want.len()];
                     view_with(kernel, &f, &view, norm, &mut got);
-                    let same = got.iter().zip(&want).all(|(a, b)| a.to_bits() == b.to_bits());
+                    let same = agrees(isa, &got, &want);
                     assert!(
                         same,
-                        "{w}x{h} frame, {view:?}: the {isa} kernel differs from the plain samples"
+                        "{w}x{h} frame, {view:?}: the {isa} kernel differs from the point-at-a-time samples"
                     );
                 }
             }
@@ -1061,9 +1108,9 @@ mod tests {
         #![proptest_config(proptest::test_runner::Config::with_cases(64))]
 
         /// Random frames from 1 px a side, views of any turn anywhere from inside to far
-        /// outside: every path gives the point-at-a-time samples, bit for bit.
+        /// outside: every path gives the point-at-a-time samples (bit for bit, or to a rounding on the plain path).
         #[test]
-        fn random_frames_and_views_give_the_plain_samples_on_every_path(
+        fn random_frames_and_views_give_the_point_at_a_time_samples_on_every_path(
             (w, h) in (1usize..40, 1usize..40),
             size in (1usize..48, 1usize..12),
             reference in (-20f32..60.0, -20f32..20.0),
@@ -1080,7 +1127,7 @@ mod tests {
             for (isa, kernel) in runnable() {
                 let mut got = vec![f32::NAN; want.len()];
                 view_with(kernel, &f, &view, norm, &mut got);
-                let same = got.iter().zip(&want).all(|(a, b)| a.to_bits() == b.to_bits());
+                let same = agrees(isa, &got, &want);
                 proptest::prop_assert!(same, "{}x{} frame, {:?}: {} differs", w, h, view, isa);
             }
         }
@@ -1108,8 +1155,11 @@ mod tests {
             for (isa, kernel) in runnable() {
                 let mut got = vec![f32::NAN; want.len()];
                 view_with(kernel, &f, &view, norm, &mut got);
-                let same = got.iter().zip(&want).all(|(a, b)| a.to_bits() == b.to_bits());
-                assert!(same, "{view:?}: the {isa} kernel differs from the plain samples");
+                let same = agrees(isa, &got, &want);
+                assert!(
+                    same,
+                    "{view:?}: the {isa} kernel differs from the point-at-a-time samples"
+                );
             }
         }
     }
