@@ -49,6 +49,7 @@ impl Packed {
     /// One point, bilinearly and normalised (`x * gain + bias` for a byte x), as the vector
     /// paths compute it: the same operations in the same order, fused where they fuse them.
     /// The reference every vector path equals bit for bit.
+    #[cfg(any(test, target_arch = "x86_64"))]
     fn sample(&self, at: (f32, f32), norm: (f32, f32)) -> [f32; 3] {
         self.sample_as::<true>(at, norm)
     }
