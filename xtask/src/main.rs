@@ -1,5 +1,6 @@
 //! `cargo xtask <command>`: everything a new machine or a developer needs, in one place.
 
+mod aarch64;
 mod bench;
 mod cell;
 mod demo;
@@ -30,6 +31,10 @@ enum Command {
     },
     /// Setup, then build and run the whole test suite.
     Test {
+        /// Instead: the kernel crates for aarch64 (clippy, and their unit tests under
+        /// qemu-user; installs Debian's cross gcc and qemu-user where missing).
+        #[arg(long)]
+        aarch64: bool,
         /// Extra arguments passed to `cargo test` (after `--`: test filters and harness flags).
         #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
         args: Vec<String>,
@@ -66,7 +71,8 @@ fn main() -> anyhow::Result<()> {
             setup::run(&root)?;
             demo::run_demo(&root, &clock)
         }
-        Command::Test { args } => {
+        Command::Test { aarch64: true, .. } => aarch64::test(),
+        Command::Test { args, .. } => {
             setup::run(&root)?;
             test(&args)
         }

@@ -13,7 +13,7 @@ use std::process::Command;
 
 pub fn run(root: &Path) -> anyhow::Result<()> {
     mujoco(root)?;
-    wasm_target()?;
+    rust_target(TARGET)?;
     venv(root)?;
     plugins()
 }
@@ -106,14 +106,15 @@ fn mujoco(root: &Path) -> anyhow::Result<()> {
 
 const TARGET: &str = "wasm32-wasip2";
 
-fn wasm_target() -> anyhow::Result<()> {
+/// A rustup target, added where it is missing.
+pub fn rust_target(target: &str) -> anyhow::Result<()> {
     let installed = output(Command::new("rustup").args(["target", "list", "--installed"]))
-        .context("rustup is needed to add the wasm32-wasip2 target")?;
-    if installed.lines().any(|l| l.trim() == TARGET) {
-        println!("setup: rustup target {TARGET} present");
+        .with_context(|| format!("rustup is needed to add the {target} target"))?;
+    if installed.lines().any(|l| l.trim() == target) {
+        println!("setup: rustup target {target} present");
         return Ok(());
     }
-    sh(Command::new("rustup").args(["target", "add", TARGET]))
+    sh(Command::new("rustup").args(["target", "add", target]))
 }
 
 fn venv(root: &Path) -> anyhow::Result<()> {

@@ -36,8 +36,13 @@ pub fn output(cmd: &mut Command) -> anyhow::Result<String> {
 }
 
 pub fn cargo(args: &[&str]) -> anyhow::Result<()> {
+    cargo_with(args, &[])
+}
+
+/// [`cargo`] with environment variables set.
+pub fn cargo_with(args: &[&str], env: &[(&str, &str)]) -> anyhow::Result<()> {
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
-    sh(Command::new(cargo).args(args))
+    sh(Command::new(cargo).args(args).envs(env.iter().copied()))
 }
 
 /// The version of a package as Cargo.lock pins it, e.g. `7.0.0+mj-3.17.0` for `mujoco-rs`.
