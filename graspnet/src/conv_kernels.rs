@@ -213,16 +213,17 @@ compiled_for!(avx512, Avx512, "avx512f,fma");
 compiled_for!(avx2, Avx2, "avx2,fma");
 
 /// [`forward`] for AVX2's sixteen registers: the generic loop's 3 blocks x 8 channels of two
-/// registers each are 48 sums, and spilling them made AVX2's search 5x AVX-512's. Here four
-/// channels at a time over up to three runs of 8 cells: at most 12 sums, 3 inputs and a
-/// weight. The same fused products in the same order of taps: the generic loop's bits.
+/// registers each are 48 sums, which spilled. Here four channels at a time over a block of
+/// [`LANES`] cells, two runs of 8: 8 sums, 2 inputs and a weight (the whole search 75 -> 52
+/// ms here; three runs, 12 sums, spilled again: 58 ms). The same fused products in the same
+/// order of taps: the generic loop's bits.
 #[cfg(target_arch = "x86_64")]
 mod avx2_forward {
     use super::{GROUP, LANES};
     use std::arch::x86_64::*;
 
     const RUN: usize = 8;
-    const MAX_RUNS: usize = 2;
+    const RUNS: usize = LANES / RUN;
 
     #[target_feature(enable = "avx2,fma")]
     pub(super) fn forward(w: &[f32], starts: &[usize], x: &[f32], span: usize, out: &mut [f32]) {
@@ -235,38 +236,22 @@ mod avx2_forward {
             starts.iter().all(|&s| s + span <= x.len()),
             "every tap's run inside the input"
         );
-        let mut q = 0;
-        while q < span {
-            let runs = ((span - q) / RUN).min(MAX_RUNS);
-            // SAFETY: cells q..q + RUN * runs <= span of every tap's run, of the weights and
-            // of every output row (asserted above).
-            unsafe {
-                match runs {
-                    3 => chunk::<3>(w, starts, x, span, q, out),
-                    2 => chunk::<2>(w, starts, x, span, q, out),
-                    _ => chunk::<1>(w, starts, x, span, q, out),
-                }
-            }
-            q += RUN * runs;
+        for q in (0..span).step_by(LANES) {
+            // SAFETY: cells q..q + LANES <= span of every tap's run, of the weights and of
+            // every output row (asserted above).
+            unsafe { block(w, starts, x, span, q, out) }
         }
     }
 
     /// # Safety
-    /// Cells `q..q + RUN * R` must lie within `span`, and the sizes be as `forward` asserts.
+    /// Cells `q..q + LANES` must lie within `span`, and the sizes be as `forward` asserts.
     #[target_feature(enable = "avx2,fma")]
     #[inline]
-    unsafe fn chunk<const R: usize>(
-        w: &[f32],
-        starts: &[usize],
-        x: &[f32],
-        span: usize,
-        q: usize,
-        out: &mut [f32],
-    ) {
+    unsafe fn block(w: &[f32], starts: &[usize], x: &[f32], span: usize, q: usize, out: &mut [f32]) {
         for c0 in [0, GROUP / 2] {
-            let mut acc = [[_mm256_setzero_ps(); R]; GROUP / 2];
+            let mut acc = [[_mm256_setzero_ps(); RUNS]; GROUP / 2];
             for (t, &start) in starts.iter().enumerate() {
-                let mut v = [_mm256_setzero_ps(); R];
+                let mut v = [_mm256_setzero_ps(); RUNS];
                 for (r, v) in v.iter_mut().enumerate() {
                     // SAFETY: the caller's promise.
                     *v = unsafe { _mm256_loadu_ps(x.as_ptr().add(start + q + RUN * r)) };
