@@ -79,7 +79,8 @@ pub fn run(root: &Path, o: &Options) -> anyhow::Result<()> {
     };
     let seeds = if o.quick { vec![0] } else { o.seeds.clone() };
     let (scenes, episodes) = if o.quick { (2, 2) } else { (o.scenes, o.episodes) };
-    let bin = |n: &str| root.join("target/debug").join(n);
+    let build = freeze(root, &dir)?;
+    let bin = |n: &str| build.join("debug").join(n);
     let cellhost = bin("cellhost");
     let started = std::time::Instant::now();
     let stage = |what: &str| {
@@ -262,6 +263,43 @@ pub fn run(root: &Path, o: &Options) -> anyhow::Result<()> {
     );
     Ok(())
 }
+
+/// The binaries and plugins the run runs (`<dir>/build`, laid out as target/ is, so that
+/// cellhost finds its plugins beside itself), copied there when the run starts. A full run
+/// takes hours: a rebuild beside it must not mix two builds into one record, and a resumed
+/// run goes on with the build its run.json names.
+fn freeze(root: &Path, dir: &Path) -> anyhow::Result<PathBuf> {
+    let build = dir.join("build");
+    if build.exists() {
+        return Ok(build);
+    }
+    let partial = dir.join("build.partial");
+    let _ = std::fs::remove_dir_all(&partial);
+    let copy = |from: &Path, to_dir: &Path| -> anyhow::Result<()> {
+        std::fs::create_dir_all(to_dir)?;
+        let name = from.file_name().context("a file name")?;
+        std::fs::copy(from, to_dir.join(name))
+            .with_context(|| format!("{}: cannot copy into the run", from.display()))?;
+        Ok(())
+    };
+    for name in BINARIES {
+        copy(&root.join("target/debug").join(name), &partial.join("debug"))?;
+    }
+    let plugins = root.join("target/wasm32-wasip2/release");
+    for entry in
+        std::fs::read_dir(&plugins).with_context(|| format!("{}: no plugins built", plugins.display()))?
+    {
+        let path = entry?.path();
+        if path.extension().is_some_and(|e| e == "wasm") {
+            copy(&path, &partial.join("wasm32-wasip2/release"))?;
+        }
+    }
+    std::fs::rename(&partial, &build)?;
+    Ok(build)
+}
+
+/// What the run starts itself (cellhost starts further cellhosts from its own file).
+const BINARIES: [&str; 3] = ["cellhost", "panda-sim", "graspnet"];
 
 /// The block names of cell.yaml, in its order (without a YAML parser: xtask stays light).
 fn blocks(cell: &Path) -> anyhow::Result<Vec<String>> {
