@@ -57,19 +57,27 @@ def main() -> int:
     truth = json.loads(next(iter(session.get(f"{prefix}/sim/truth", payload=json.dumps({"v": 1}),
                                              timeout=5.0))).ok.payload.to_bytes())
 
-    # Twists at 30 Hz for one second move the tool along +x.
+    # Twists at 30 Hz for one simulated second move the tool along +x. The cell's rates are per
+    # simulated second: on a busy machine a realtime cell falls behind the wall clock, so the
+    # second is counted in the state's stamps, not by this process's clock.
     before = latest_state()
+    now = before
     t0 = time.monotonic()
-    while time.monotonic() - t0 < 1.0:
+    while now["stamp_ns"] - before["stamp_ns"] < 1_000_000_000 and time.monotonic() - t0 < 20.0:
         session.put(f"{prefix}/cmd/twist", json.dumps({"v": 1, "vx": 0.04, "vy": 0.0, "vz": 0.0, "wz": 0.0}))
         time.sleep(1 / 30)
+        while (newer := states.try_recv()) is not None:
+            now = json.loads(newer.payload.to_bytes())
     session.put(f"{prefix}/cmd/twist", json.dumps({"v": 1, "vx": 0.0, "vy": 0.0, "vz": 0.0, "wz": 0.0}))
     time.sleep(0.3)
     after = latest_state()
+    held_s = (now["stamp_ns"] - before["stamp_ns"]) / 1e9
     dx = after["ee_pose"][0] - before["ee_pose"][0]
-    ok = dx > 0.02 and after["stamp_ns"] > before["stamp_ns"]
+    # Half the commanded 4 cm: the arm accelerates into the twist and the deadman may cut
+    # a twist that arrives late.
+    ok = held_s >= 1.0 and dx > 0.5 * 0.04 * held_s
     print(json.dumps({"frame": [meta["width"], meta["height"]], "seq": meta["seq"], "centre_rgb": rgb,
-                      "objects": len(truth["objects"]), "moved_x_m": dx, "mode": after["mode"], "ok": ok}))
+                      "objects": len(truth["objects"]), "moved_x_m": dx, "held_s": held_s, "mode": after["mode"], "ok": ok}))
     session.close()
     return 0 if ok else 1
 
