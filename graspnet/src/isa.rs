@@ -83,13 +83,16 @@ impl Isa {
     /// would make a bench's figure lie about its path.
     pub fn chosen() -> Isa {
         static CHOSEN: std::sync::OnceLock<Isa> = std::sync::OnceLock::new();
-        *CHOSEN.get_or_init(|| match std::env::var(VAR) {
-            Err(_) => Isa::best(),
-            Ok(name) => match Isa::parse(&name) {
-                Ok(isa) => isa,
-                Err(e) => panic!("{e}"),
-            },
-        })
+        *CHOSEN.get_or_init(|| Isa::from_env().unwrap_or_else(|e| panic!("{e}")))
+    }
+
+    /// What `GRASPNET_KERNELS` asks for, or why this CPU cannot give it: for a program to
+    /// refuse at its start, before any motion, rather than panic at its first inference.
+    pub fn from_env() -> Result<Isa, String> {
+        match std::env::var(VAR) {
+            Err(_) => Ok(Isa::best()),
+            Ok(name) => Isa::parse(&name),
+        }
     }
 
     /// A path by name, for this CPU: `best` or one of [`Isa::ALL`]'s names.

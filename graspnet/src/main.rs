@@ -243,6 +243,7 @@ fn split(demos: Vec<Demo>, object: &str, root: &Path) -> anyhow::Result<(Demo, V
 fn main() -> anyhow::Result<()> {
     tracing_subscriber::fmt().with_writer(std::io::stderr).init();
     let cli = Cli::parse();
+    graspnet::isa::Isa::from_env().map_err(anyhow::Error::msg)?;
     let device = device(&cli.device)?;
     match cli.command {
         Command::Kernels => println!("{}", graspnet::isa::summary()),

@@ -132,7 +132,16 @@ fn schema(out: &std::path::Path, skills: &[PathBuf], cell: &std::path::Path) -> 
 }
 
 fn main() -> ExitCode {
-    match Cli::parse().command {
+    let cli = Cli::parse();
+    // A kernel path this CPU cannot run is refused before anything moves, not by a panic at
+    // the servo's first inference with the arm out of its home pose.
+    if !matches!(cli.command, Command::Check { .. } | Command::Schema { .. })
+        && let Err(e) = graspnet::isa::Isa::from_env()
+    {
+        eprintln!("cellhost: {e}; nothing was run");
+        return ExitCode::from(1);
+    }
+    match cli.command {
         Command::Check {
             program,
             skills,

@@ -83,3 +83,29 @@ fn run_refuses_an_invalid_program_before_it_looks_for_the_cell() {
     assert!(!stderr.contains("no cell"), "{stderr}");
     assert!(start.elapsed() < std::time::Duration::from_secs(5));
 }
+
+#[test]
+fn run_refuses_a_kernel_path_this_cpu_cannot_run_before_it_looks_for_the_cell() {
+    let mut asked = vec!["no-such-path".to_string()];
+    asked.extend(
+        graspnet::isa::Isa::not_here()
+            .iter()
+            .map(|i| i.name().to_string()),
+    );
+    for path in asked {
+        let out = Command::new(env!("CARGO_BIN_EXE_cellhost"))
+            .args(["run", "cells/panda-blocks/programs/teach-all.yaml"])
+            .args(["--connect", "tcp/127.0.0.1:9"])
+            .env("GRASPNET_KERNELS", &path)
+            .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{path}: {stderr}");
+        assert!(
+            stderr.contains(&format!("GRASPNET_KERNELS={path}")) && stderr.contains("nothing was run"),
+            "{path}: {stderr}"
+        );
+        assert!(!stderr.contains("panicked"), "{stderr}");
+    }
+}
