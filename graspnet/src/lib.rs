@@ -7,8 +7,8 @@
 //! - [`seen`]: where a frame shows table, objects, the target's colour
 //! - [`outline`]: whether what lies under the camera has the taught object's outline and colour
 //! - [`symmetry`]: rotations under which the object looks the same
-//! - [`model`]: the network; [`hand_net`], [`hand_conv`], [`step`]: its training step on the
-//!   CPU, by hand; [`train`], [`reptile`]: the recipes
+//! - [`model`]: the network (burn); [`step`]: its training step on the CPU, by hand, from
+//!   graspnet-net's [`hand_net`] and [`hand_conv`]; [`train`], [`reptile`]: the recipes
 //! - [`isa`]: which instruction set the hand-written kernels run on (`GRASPNET_KERNELS`)
 //! - [`export`]: ONNX with metadata, checked against tract; [`card`]: the model card
 //! - [`eval`]: the paper's evaluation protocol; [`plot`]: curves and activation overlays
@@ -17,14 +17,9 @@
 
 pub mod atomic;
 pub mod bilinear;
-pub mod conv_kernels;
 pub mod demo;
 pub mod frame;
-pub mod hand_conv;
-pub mod hand_net;
 pub mod hard;
-pub mod isa;
-mod lanes;
 pub mod likeness;
 pub mod model;
 pub mod outline;
@@ -40,8 +35,9 @@ pub mod symmetry;
 pub mod train;
 pub mod verify;
 
-/// Goes into cache keys and model metadata: weights from another version are not reused.
-pub const VERSION: &str = env!("CARGO_PKG_VERSION");
+// The network by hand and its kernels live in graspnet-net (what a host's sandbox links);
+// here they are graspnet's modules as before.
+pub use graspnet_net::{VERSION, conv_kernels, hand_conv, hand_net, isa};
 pub mod bench;
 pub mod card;
 pub mod eval;

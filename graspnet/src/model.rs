@@ -13,29 +13,7 @@ use burn::nn::pool::{AvgPool2d, AvgPool2dConfig};
 use burn::prelude::*;
 use burn::tensor::activation::relu;
 
-/// Side of a training crop.
-pub const CROP: usize = 128;
-/// The crop pixel the receptive field of the 1x1 output is centred on.
-pub const CROP_CENTRE: f32 = 62.0;
-/// Map cell j is centred on input pixel `STRIDE * j + OFFSET`.
-pub const STRIDE: usize = 16;
-pub const OFFSET: f32 = 62.0;
-pub const RECEPTIVE_FIELD: usize = 125;
-/// Network input = (rgb / 255 - MEAN) / STD, per channel.
-pub const PIXEL_MEAN: f32 = 0.5;
-pub const PIXEL_STD: f32 = 0.25;
-
-/// Side of the activation map for an input side of `n` pixels (0 when too small).
-pub fn map_size(n: usize) -> usize {
-    let mut s = n;
-    for _ in 0..4 {
-        if s < 5 {
-            return 0;
-        }
-        s = (s - 5) / 2 + 1;
-    }
-    s.saturating_sub(4)
-}
+pub use graspnet_net::geometry::*;
 
 #[derive(Module, Debug)]
 pub struct GraspNet {
@@ -47,16 +25,6 @@ pub struct GraspNet {
     pub fc1: Conv2d,
     pub fc2: Conv2d,
 }
-
-/// Each layer's weight and bias names, in [`GraspNet::flat`]'s order (the ONNX initializers').
-pub const PARAM_NAMES: [(&str, &str); 6] = [
-    ("conv1.weight", "conv1.bias"),
-    ("conv2.weight", "conv2.bias"),
-    ("conv3.weight", "conv3.bias"),
-    ("conv4.weight", "conv4.bias"),
-    ("fc1.weight", "fc1.bias"),
-    ("fc2.weight", "fc2.bias"),
-];
 
 /// One parameter tensor: its name, shape and values (row-major, as ONNX stores them).
 #[derive(Debug, Clone, PartialEq)]

@@ -10,7 +10,7 @@ use std::process::Command;
 const TARGET: &str = "aarch64-unknown-linux-gnu";
 /// The crates with hand-written kernels. The rest of the host has no target-specific code,
 /// and panda-sim links MuJoCo, whose wheel is x86's.
-const CRATES: [&str; 2] = ["graspnet", "native-graspnet"];
+const CRATES: [&str; 3] = ["graspnet-net", "graspnet", "native-graspnet"];
 
 pub fn test() -> anyhow::Result<()> {
     tools()?;

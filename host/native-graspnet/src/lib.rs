@@ -5,7 +5,7 @@
 //! thread), so the whole search's eleven turned frames take ~290 ms, where ONNX Runtime runs
 //! the paper's nine in ~18 ms (docs/benchmarks.md). Here the host runs the same network with
 //! graspnet's hand-written kernels (AVX-512 or AVX2) on every core. Only graspnet's own
-//! exports are accepted, node for node ([`graspnet::export::read_onnx`]), because that is the
+//! exports are accepted, node for node ([`graspnet_net::onnx::read_onnx`]), because that is the
 //! network the kernels are written for; any other model stays inside its plugin.
 //!
 //! A plugin asks for views of a frame (its windows: a size, a reference pixel on a frame point,
@@ -16,7 +16,7 @@
 /// Public for the search example, which times the sampling apart from the network.
 pub mod views;
 
-use graspnet::model::{OFFSET, PIXEL_MEAN, PIXEL_STD, STRIDE};
+use graspnet_net::geometry::{OFFSET, PIXEL_MEAN, PIXEL_STD, STRIDE};
 use rayon::prelude::*;
 
 /// A loaded GraspNet: its parameters, in graspnet's flat order.
@@ -58,7 +58,7 @@ const DENSER: usize = 2;
 
 impl Model {
     pub fn load(onnx: &[u8]) -> Result<Self, String> {
-        let export = graspnet::export::read_onnx(onnx)
+        let export = graspnet_net::onnx::read_onnx(onnx)
             .map_err(|e| format!("the host cannot run this model natively: {e:#}"))?;
         Ok(Self { flat: export.flat })
     }
@@ -73,7 +73,7 @@ impl Model {
             let (w, h) = v.size;
             let fill =
                 |conv: &_, rows, phased: &mut _| views::phases_into(&frame, v, norm, conv, rows, phased);
-            let (rows, cols, logits) = graspnet::hand_net::map_of(&self.flat, h, w, DENSER, fill);
+            let (rows, cols, logits) = graspnet_net::hand_net::map_of(&self.flat, h, w, DENSER, fill);
             Map {
                 rows,
                 cols,

@@ -19,8 +19,8 @@
 //! mirroring; and a row is one call, not one a block. That halved a turned view's sampling.
 
 use crate::View;
-use graspnet::hand_conv::Conv;
-use graspnet::isa::Isa;
+use graspnet_net::hand_conv::Conv;
+use graspnet_net::isa::Isa;
 use std::ops::Range;
 
 /// The frame, a pixel to a word: R | G << 8 | B << 16.
@@ -920,7 +920,7 @@ fn view_with(kernel: Kernel, frame: &Packed, view: &View, norm: (f32, f32), out:
 }
 
 /// Writes rows `rows` of `view` of `frame`, normalised, straight into the phased input of
-/// `conv` (graspnet::hand_conv::Conv::phased_mut: each stride phase of each channel its own
+/// `conv` (graspnet_net::hand_conv::Conv::phased_mut: each stride phase of each channel its own
 /// plane), instead of writing it whole for the convolution to split.
 pub fn phases_into(
     frame: &Packed,

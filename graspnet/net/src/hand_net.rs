@@ -10,9 +10,9 @@
 //! The convolutions are [`crate::hand_conv`]'s; the pool and the two 1x1 layers are a few
 //! dozen products, written out.
 
+use crate::geometry::CROP;
 use crate::hand_conv::{Conv, Scratch, Weights};
 use crate::isa::Isa;
-use crate::model::CROP;
 use rayon::prelude::*;
 use std::ops::Range;
 
@@ -39,7 +39,7 @@ const fn conv(c_in: usize, c_out: usize, side: usize) -> Conv {
     }
 }
 
-/// Lengths of the parameters in [`crate::model::GraspNet::flat`]'s order: each layer's
+/// Lengths of the parameters in graspnet's `GraspNet::flat` order: each layer's
 /// weights, then its bias (conv1..conv4, fc1, fc2).
 pub const SIZES: [usize; 12] = [600, 8, 1600, 8, 3200, 16, 6400, 16, 256, 16, 16, 1];
 pub const PARAMS: usize = {
@@ -202,11 +202,11 @@ pub fn logits(flat: &[f32], crops: &[f32]) -> Vec<f32> {
 }
 
 /// The logits map `[map_h, map_w]` of a whole frame `[3, height, width]` (normalised), as
-/// burn's [`crate::model::GraspNet::forward`] gives it (`denser` 1): the pool slides over
+/// burn's `GraspNet::forward` (graspnet's model) gives it (`denser` 1): the pool slides over
 /// conv4's output. `denser` 2 is the map twice as dense, at half the stride: conv4 at stride 1
 /// and the pool's window dilated by 2, so that its even cells are the map at `denser` 1 and
 /// its odd cells the network half a cell further on (the vision plugin's rewrite of the ONNX
-/// graph, run natively for it by the host). For mining hard negatives too (crate::hard).
+/// graph, run natively for it by the host). For mining hard negatives too (graspnet's `hard`).
 pub fn map(
     flat: &[f32],
     frame: &[f32],
@@ -235,7 +235,7 @@ pub fn map_of(
         "a map 1 or 2 times as dense, not {denser}"
     );
     let p = pieces(flat);
-    if crate::model::map_size(height) == 0 || crate::model::map_size(width) == 0 {
+    if crate::geometry::map_size(height) == 0 || crate::geometry::map_size(width) == 0 {
         return (0, 0, Vec::new()); // smaller than one receptive field
     }
     let key = (height, width, denser);
