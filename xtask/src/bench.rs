@@ -1,7 +1,7 @@
 //! `cargo xtask bench <which>`: benchmarks that print ratios against references measured in
 //! the same run. docs/benchmarks.md records the figures and the machine.
 
-use crate::cell::{build_tools, start_sim};
+use crate::cell::start_sim;
 use crate::util::sh;
 use std::path::Path;
 use std::process::Command;
@@ -34,14 +34,14 @@ pub fn run(root: &Path, which: Which, seconds: f64) -> anyhow::Result<()> {
 }
 
 fn sim(root: &Path, seconds: f64) -> anyhow::Result<()> {
-    build_tools()?;
+    crate::util::build_bins()?;
     let secs = seconds.to_string();
     // In-process: physics alone, physics + rendering, and what each rendering feature costs.
-    sh(Command::new(root.join("target/release/panda-sim")).args(["bench", "--seconds", &secs]))?;
+    sh(Command::new(root.join("target/debug/panda-sim")).args(["bench", "--seconds", &secs]))?;
     // Over zenoh, as a controller sees it: a lockstep cell driven as fast as it goes.
     let (_sim, endpoint) = start_sim(root, "lockstep")?;
     println!("\nlockstep over zenoh (a controller answering every frame with a zero twist):");
-    sh(Command::new(root.join("target/release/cellctl")).args([
+    sh(Command::new(root.join("target/debug/cellctl")).args([
         "--connect",
         &endpoint,
         "pace",

@@ -1,6 +1,6 @@
 //! Running the simulated cell from xtask: build its tools, start panda-sim on a free port.
 
-use crate::util::{cargo, sh};
+use crate::util::sh;
 use anyhow::Context;
 use std::io::{BufRead, BufReader};
 use std::path::Path;
@@ -16,22 +16,9 @@ impl Drop for Killed {
     }
 }
 
-/// Release builds of panda-sim and cellctl.
-pub fn build_tools() -> anyhow::Result<()> {
-    cargo(&[
-        "build",
-        "--release",
-        "--quiet",
-        "-p",
-        "panda-sim",
-        "-p",
-        "cell-client",
-    ])
-}
-
-/// Starts the release panda-sim on a free port; returns it and its endpoint once it is ready.
+/// Starts panda-sim (the workspace build) on a free port; returns it and its endpoint once it is ready.
 pub fn start_sim(root: &Path, clock: &str) -> anyhow::Result<(Killed, String)> {
-    start_sim_at(&root.join("target/release/panda-sim"), clock)
+    start_sim_at(&root.join("target/debug/panda-sim"), clock)
 }
 
 /// Starts the panda-sim binary `exe` on a free port (as [`start_sim`]).
@@ -61,8 +48,7 @@ pub fn start_sim_at(exe: &Path, clock: &str) -> anyhow::Result<(Killed, String)>
 /// fixtures, and records the plugins' held-out scenes (the target moved and turned, other
 /// blocks around), with graspnet's `record_demos` example.
 pub fn record_fixtures(root: &Path) -> anyhow::Result<()> {
-    build_tools()?;
-    cargo(&["build", "--quiet", "-p", "graspnet", "--example", "record_demos"])?;
+    crate::util::build_suite()?;
     let (_sim, endpoint) = start_sim(root, "lockstep")?;
     let demos = root.join("graspnet/tests/fixtures/demos");
     let scenes = root.join("host/plugin-runtime/tests/fixtures/scenes");

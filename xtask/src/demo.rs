@@ -4,15 +4,14 @@
 //! blocks, train GraspNet for the red cube, shuffle the table, pick the cube, drop it in a
 //! bin; then a picture of the cell and a short summary.
 
-use crate::cell::{build_tools, start_sim};
-use crate::util::{cargo, last_report, sh};
+use crate::cell::start_sim;
+use crate::util::{build_bins, last_report, sh};
 use anyhow::Context;
 use std::path::Path;
 use std::process::Command;
 
 pub fn run_demo(root: &Path, clock: &str) -> anyhow::Result<()> {
-    build_tools()?;
-    cargo(&["build", "--quiet", "-p", "cellhost"])?;
+    build_bins()?;
     println!("demo: starting the simulated cell (panda-sim, MuJoCo, {clock} clock)");
     let (_sim, endpoint) = start_sim(root, clock)?;
     let program = root.join("cells/panda-blocks/programs/demo.yaml");
@@ -25,7 +24,7 @@ pub fn run_demo(root: &Path, clock: &str) -> anyhow::Result<()> {
         .context("starting cellhost")?;
     let report = last_report(&root.join("runs/demo/reports"))?;
     let overview = report.join("overview.png");
-    sh(Command::new(root.join("target/release/cellctl"))
+    sh(Command::new(root.join("target/debug/cellctl"))
         .args(["--connect", &endpoint, "render", "--camera", "overview", "--out"])
         .arg(&overview))?;
     let outcome = std::fs::read_to_string(report.join("outcome.json")).unwrap_or_default();

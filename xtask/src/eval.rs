@@ -10,7 +10,7 @@
 //! Every stage skips what its folder already holds, so an interrupted run resumes.
 
 use crate::cell::start_sim_at;
-use crate::util::{cargo, output, replace_section, sh};
+use crate::util::{output, replace_section, sh};
 use anyhow::Context;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -66,7 +66,7 @@ pub fn run(root: &Path, o: &Options) -> anyhow::Result<()> {
     if !o.no_build {
         // The test suite's build (one feature resolution for everything, crate::test): the
         // binaries it leaves are the ones the suite runs.
-        cargo(&["build", "--workspace", "--bins", "--tests", "--examples"])?;
+        crate::util::build_suite()?;
     }
     let name = if o.quick { "quick" } else { o.name.as_str() };
     let dir = o.dir.clone().unwrap_or_else(|| root.join("runs/eval").join(name));

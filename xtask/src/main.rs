@@ -5,6 +5,7 @@ mod bench;
 mod cell;
 mod demo;
 mod eval;
+mod features;
 mod setup;
 mod util;
 
@@ -99,10 +100,10 @@ fn main() -> anyhow::Result<()> {
 /// processes), then every test of the workspace.
 fn test(extra: &[String]) -> anyhow::Result<()> {
     util::cargo(&["fmt", "--all", "--check"])?;
-    // The binaries in the same build as the tests: one feature resolution for both. Built
-    // alone, without the dev-dependencies' features, they made `cargo test` rebuild zenoh,
-    // burn, tract and wasmtime's WASI a second time (20 more minutes of a cold build here).
-    util::cargo(&["build", "--workspace", "--bins", "--tests", "--examples"])?;
+    // The binaries' features are the tests' (workspace-features): else whichever of the
+    // demo's build and this one came second compiled zenoh, burn and regex again.
+    features::check()?;
+    util::build_suite()?;
     // The kernel tests run every instruction set this CPU has against the plain loops; say
     // which those are, and which the suite cannot test here.
     let kernels = std::process::Command::new("target/debug/graspnet")

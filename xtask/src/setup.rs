@@ -25,10 +25,13 @@ pub const PLUGINS: [&str; 4] = ["vision-grasp", "template-match", "misbehave", "
 /// debug info: the host loads them, nobody debugs them there, and tract's line tables alone
 /// made vision-grasp 92 MB.
 fn plugins() -> anyhow::Result<()> {
-    println!("setup: building the vision plugins for {TARGET}");
+    println!(
+        "setup: building the vision plugins for {TARGET} (release; tract inside vision-grasp: \
+         about 10 minutes the first time on 2 cores, seconds after)"
+    );
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     let mut cmd = Command::new(cargo);
-    cmd.args(["build", "--quiet", "--release", "--target", TARGET])
+    cmd.args(["build", "--release", "--target", TARGET])
         .env("CARGO_PROFILE_RELEASE_DEBUG", "false")
         .env("CARGO_PROFILE_RELEASE_STRIP", "debuginfo");
     for p in PLUGINS {
@@ -61,7 +64,7 @@ fn mujoco(root: &Path) -> anyhow::Result<()> {
         println!("setup: MuJoCo {version} present in {}", lib.display());
         return Ok(());
     }
-    println!("setup: fetching the mujoco=={version} wheel from PyPI");
+    println!("setup: fetching the mujoco=={version} wheel from PyPI (26 MB, under a minute)");
     let wheels = root.join(".deps/wheels");
     sh(Command::new(python())
         .args([
@@ -114,6 +117,7 @@ pub fn rust_target(target: &str) -> anyhow::Result<()> {
         println!("setup: rustup target {target} present");
         return Ok(());
     }
+    println!("setup: adding the rustup target {target} (its standard library, a minute)");
     sh(Command::new("rustup").args(["target", "add", target]))
 }
 
@@ -138,7 +142,10 @@ pub fn python_env(root: &Path, dir: &str, requirements: &str) -> anyhow::Result<
         println!("setup: Python venv {dir} up to date");
         return Ok(venv_python);
     }
-    println!("setup: creating the Python venv {dir} from {requirements}");
+    println!(
+        "setup: creating the Python venv {dir} from {requirements} (pip; a minute or two, \
+         more for large packages)"
+    );
     if !venv_python.exists() {
         sh(Command::new(python()).args(["-m", "venv"]).arg(&venv))?;
     }

@@ -39,6 +39,20 @@ pub fn cargo(args: &[&str]) -> anyhow::Result<()> {
     cargo_with(args, &[])
 }
 
+/// The workspace's binaries (dev profile, dependencies optimised): what the demo, the
+/// benches and the tools run. Its features are the suite's (crate::features), so after one of
+/// the two builds the other compiles only what it adds: cargo's own progress, no `--quiet`,
+/// so that a cold build of many minutes does not look like a hang.
+pub fn build_bins() -> anyhow::Result<()> {
+    cargo(&["build", "--workspace", "--bins"])
+}
+
+/// The suite's build: the binaries, the tests and the examples. The integration tests start
+/// the binaries as real processes, so both come from this one build.
+pub fn build_suite() -> anyhow::Result<()> {
+    cargo(&["build", "--workspace", "--bins", "--tests", "--examples"])
+}
+
 /// [`cargo`] with environment variables set.
 pub fn cargo_with(args: &[&str], env: &[(&str, &str)]) -> anyhow::Result<()> {
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());

@@ -8,7 +8,7 @@
 //! timings.json, and whether the simulator's truth has the red cube itself held and lifted.
 
 use crate::cell::start_sim_at;
-use crate::util::{cargo, last_report, output, sh};
+use crate::util::{last_report, output, sh};
 use anyhow::Context;
 use serde_json::Value;
 use std::path::Path;
@@ -24,7 +24,7 @@ const LAYOUTS: [u64; 5] = [500, 501, 502, 503, 504];
 pub fn run(root: &Path) -> anyhow::Result<()> {
     // The test suite's build (one feature resolution: a `-p` build or a release one would
     // compile a second tree); its dependencies are optimised as in release.
-    cargo(&["build", "--workspace", "--bins", "--tests", "--examples"])?;
+    crate::util::build_suite()?;
     let bin = |n: &str| root.join("target/debug").join(n);
     let ws = root.join("runs/bench-first-pick");
     let (_sim, endpoint) = start_sim_at(&bin("panda-sim"), "realtime")?;

@@ -3,26 +3,25 @@
 //! all in one run, on a GraspNet-shaped ONNX with random weights. ONNX Runtime runs once on its
 //! own (2 and 1 threads), and again beside the Rust side: one batch before each sample there.
 
-use crate::util::{cargo, output, sh};
+use crate::util::{build_bins, output, sh};
 use anyhow::Context;
 use serde_json::Value;
 use std::path::Path;
 use std::process::Command;
 
 pub fn run(root: &Path) -> anyhow::Result<()> {
-    cargo(&["build", "--release", "-p", "graspnet", "--bin", "graspnet"])?;
-    cargo(&["build", "--release", "-p", "perception-bench"])?;
+    build_bins()?;
     let dir = root.join("runs/bench-perception");
     std::fs::create_dir_all(&dir)?;
     let model = dir.join("untrained.onnx");
-    sh(Command::new(root.join("target/release/graspnet"))
+    sh(Command::new(root.join("target/debug/graspnet"))
         .args(["export", "--seed", "0", "--out"])
         .arg(&model))?;
     let frame = root.join("graspnet/tests/fixtures/demos/red_cube/frame.png");
     // The CPU and the kernel path the host's inference runs (GRASPNET_KERNELS forces one).
     print!(
         "{}",
-        output(Command::new(root.join("target/release/graspnet")).arg("kernels"))?
+        output(Command::new(root.join("target/debug/graspnet")).arg("kernels"))?
     );
 
     let (python, script) = (
@@ -31,7 +30,7 @@ pub fn run(root: &Path) -> anyhow::Result<()> {
     );
     let mut rows = lines(Command::new(&python).arg(&script).arg(&model))?;
     rows.extend(lines(
-        Command::new(root.join("target/release/perception-bench"))
+        Command::new(root.join("target/debug/perception-bench"))
             .arg(&model)
             .arg(&frame)
             .arg(root.join("target"))

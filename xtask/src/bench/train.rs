@@ -1,9 +1,9 @@
-//! `cargo xtask bench train`: graspnet's training (burn, release build) against PyTorch CPU
+//! `cargo xtask bench train`: graspnet's training (burn and the hand-written step, the dev profile's optimised build) against PyTorch CPU
 //! (graspnet/benches/torch_graspnet.py) on the same network, batch, loss and optimiser, in the
 //! same run. PyTorch lives in its own venv, installed on first use: it is 5.5 GB.
 
 use crate::setup::python_env;
-use crate::util::{cargo, output, sh};
+use crate::util::{build_bins, output, sh};
 use anyhow::Context;
 use serde_json::Value;
 use std::path::Path;
@@ -14,8 +14,8 @@ const TARGET: &str = "red_cube";
 
 pub fn run(root: &Path) -> anyhow::Result<()> {
     let python = python_env(root, ".deps/torch-venv", "xtask/requirements-bench.txt")?;
-    cargo(&["build", "--release", "-p", "graspnet", "--bin", "graspnet"])?;
-    let graspnet = root.join("target/release/graspnet");
+    build_bins()?;
+    let graspnet = root.join("target/debug/graspnet");
     let torch = |steps: usize, warmup: usize| -> anyhow::Result<Value> {
         json(
             Command::new(&python)
