@@ -4,7 +4,7 @@ doc: >
   (record and replay, as cobots do today).
 params:
   at: {type: pose, doc: "a named pose of the cell, or {xyz, yaw_deg}"}
-  retreat_m: {type: number, default: 0.1}
+  retreat_m: {type: number, default: 0.1, min: 0, max: 0.3, unit: m}
 steps:
   - call: move_to
     with: {pose: "${at}"}

@@ -7,7 +7,7 @@ doc: >
 params:
   object: {type: object, doc: a taught block}
   recipe: {type: enum, values: [single, multi, reptile], default: multi}
-  seed: {type: integer, default: 0}
+  seed: {type: integer, default: 0, min: 0}
 steps:
   - call: train_model
     with: {object: "${object}", recipe: "${recipe}", seed: "${seed}"}

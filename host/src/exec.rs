@@ -31,14 +31,15 @@ pub struct Runner<'a> {
 
 impl<'a> Runner<'a> {
     pub fn new(ctx: &'a mut Ctx, files: &'a Files, skills: &'a [SkillDef]) -> Self {
+        let primitives = skill_lang::primitives::all(Some(&ctx.config))
+            .into_iter()
+            .map(|s| (s.name.clone(), s))
+            .collect();
         Self {
             ctx,
             files,
             skills: skills.iter().map(|s| (s.name.as_str().to_string(), s)).collect(),
-            primitives: skill_lang::primitives::all()
-                .into_iter()
-                .map(|s| (s.name.clone(), s))
-                .collect(),
+            primitives,
         }
     }
 

@@ -122,8 +122,12 @@ fn schema(out: &std::path::Path, skills: &[PathBuf], cell: &std::path::Path) -> 
     }
     anyhow::ensure!(report.is_ok(), "the skills have problems (above)");
     let names = skill_lang::types::CellNames::of(&config);
-    let checker =
-        skill_lang::check::Checker::new(skill_lang::primitives::all(), &skills, names, Some(&config));
+    let checker = skill_lang::check::Checker::new(
+        skill_lang::primitives::all(Some(&config)),
+        &skills,
+        names,
+        Some(&config),
+    );
     let calls: Vec<_> = checker.callables.values().cloned().collect();
     for p in cellhost::schema::write(out, &calls, &config)? {
         println!("{}", p.display());

@@ -51,6 +51,12 @@ struct ParamDef {
     doc: Option<String>,
     /// The words an `enum` parameter allows.
     values: Option<Vec<String>>,
+    /// The smallest value a number or integer may take.
+    min: Option<f64>,
+    /// The largest value a number or integer may take.
+    max: Option<f64>,
+    /// A number's unit, for the messages (m, s, N...).
+    unit: Option<String>,
 }
 
 #[allow(dead_code)]
@@ -101,7 +107,21 @@ fn call_schema(sig: &Signature, cell: &cell_config::CellConfig) -> Value {
         .iter()
         .map(|p: &Param| {
             let mut s = value_schema(&p.ty, cell);
-            s["description"] = json!(p.doc);
+            if let Some(r) = &p.range {
+                // The literal's branch: a `${...}` reference is checked by `cellhost check`.
+                let literal = &mut s["anyOf"][0];
+                if let Some(min) = r.min {
+                    literal["minimum"] = json!(min);
+                }
+                if let Some(max) = r.max {
+                    literal["maximum"] = json!(max);
+                }
+            }
+            s["description"] = json!(match &p.range {
+                Some(r) if p.doc.is_empty() => r.describe(),
+                Some(r) => format!("{} ({})", p.doc, r.describe()),
+                None => p.doc.clone(),
+            });
             (p.name.clone(), s)
         })
         .collect();

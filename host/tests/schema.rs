@@ -58,12 +58,21 @@ fn the_shipped_files_validate_and_mistakes_do_not() {
     )
     .unwrap();
     assert!(program.is_valid(&good));
+    let in_range: Value = serde_yaml::from_str(
+        "program: p\ncell: c.yaml\nsteps:\n  - {call: pick, with: {object: red_cube, lift_m: 0.2, timeout_s: \"${t}\"}}\n",
+    )
+    .unwrap();
+    assert!(program.is_valid(&in_range));
     for bad in [
         "program: p\ncell: c.yaml\nsteps:\n  - {call: pikc, with: {object: red_cube}}\n",
         "program: p\ncell: c.yaml\nsteps:\n  - {call: pick, with: {objekt: red_cube}}\n",
         "program: p\ncell: c.yaml\nsteps:\n  - {call: pick, with: {object: red_cueb}}\n",
         "program: p\ncell: c.yaml\nsteps:\n  - {call: move_to, with: {pose: bin_lef}}\n",
         "program: p\ncell: c.yaml\nsteps:\n  - {call: wait, with: {seconds: soon}}\n",
+        // Numbers out of range: the editor underlines them as `cellhost check` refuses them.
+        "program: p\ncell: c.yaml\nsteps:\n  - {call: pick, with: {object: red_cube, lift_m: 50}}\n",
+        "program: p\ncell: c.yaml\nsteps:\n  - {call: wait, with: {seconds: -1}}\n",
+        "program: p\ncell: c.yaml\nsteps:\n  - {call: move_to, with: {pose: home, speed: 3}}\n",
         "program: p\ncell: c.yaml\nstpes: []\n",
     ] {
         let v: Value = serde_yaml::from_str(bad).unwrap();

@@ -64,6 +64,16 @@ pub struct Call {
     pub args: BTreeMap<String, String>,
     /// The program's step it comes from.
     pub at: Span,
+    /// Where each argument's value was written (crate::ranges reports a bad value there).
+    pub written: BTreeMap<String, Written>,
+}
+
+/// Where a value was written (a program's or a skill's literal, a skill's default), and the
+/// outermost skill parameter that carried it to the primitive.
+#[derive(Debug, Clone)]
+pub struct Written {
+    pub at: Span,
+    pub through: Option<String>,
 }
 
 /// Every primitive call of `steps` (a program's), in order, followed through the skills they
@@ -72,10 +82,17 @@ pub fn primitive_calls(steps: &[Step], skills: &[SkillDef]) -> Vec<Call> {
     let skills: BTreeMap<&str, &SkillDef> = skills.iter().map(|s| (s.name.as_str(), s)).collect();
     let mut out = Vec::new();
     for step in steps {
-        let args = literal_args(step, &BTreeMap::new());
-        expand(step.call.as_str(), args, step.call.span(), &skills, 0, &mut out);
+        let (args, written) = literal_args(step, &BTreeMap::new(), &BTreeMap::new());
+        expand(
+            step.call.as_str(),
+            (args, written),
+            step.call.span(),
+            &skills,
+            0,
+            &mut out,
+        );
     }
-    let signatures: BTreeMap<String, Signature> = primitives::all()
+    let signatures: BTreeMap<String, Signature> = primitives::all(None)
         .into_iter()
         .map(|s| (s.name.clone(), s))
         .collect();
@@ -89,9 +106,11 @@ pub fn primitive_calls(steps: &[Step], skills: &[SkillDef]) -> Vec<Call> {
     out
 }
 
+type Args = (BTreeMap<String, String>, BTreeMap<String, Written>);
+
 fn expand(
     name: &str,
-    args: BTreeMap<String, String>,
+    (args, written): Args,
     at: &Span,
     skills: &BTreeMap<&str, &SkillDef>,
     depth: usize,
@@ -105,20 +124,34 @@ fn expand(
             primitive: name.to_string(),
             args,
             at: *at,
+            written,
         });
         return;
     };
     // The skill's parameters: what the caller gave, else their defaults.
     let mut scope = args;
+    let mut origins = written;
+    for (param, w) in origins.iter_mut() {
+        w.through.get_or_insert_with(|| format!("`{name}`'s `{param}`"));
+    }
     for p in &skill.params {
         if let Some(d) = p.default.as_ref().and_then(|d| d.as_scalar()) {
-            scope
-                .entry(p.name.as_str().to_string())
-                .or_insert_with(|| d.as_str().to_string());
+            let param = p.name.as_str().to_string();
+            if let std::collections::btree_map::Entry::Vacant(e) = scope.entry(param.clone()) {
+                e.insert(d.as_str().to_string());
+                let through = Some(format!("`{name}`'s default for `{param}`"));
+                origins.insert(
+                    param,
+                    Written {
+                        at: *d.span(),
+                        through,
+                    },
+                );
+            }
         }
     }
     for step in &skill.steps {
-        let inner = literal_args(step, &scope);
+        let inner = literal_args(step, &scope, &origins);
         expand(step.call.as_str(), inner, at, skills, depth + 1, out);
     }
 }
@@ -157,19 +190,28 @@ pub fn check(steps: &[Step], skills: &[SkillDef], objects: &[String], workspace:
 
 /// A step's arguments as plain text: literals, and `${param}` replaced from `scope`; anything
 /// else (results of earlier steps) is left out.
-fn literal_args(step: &Step, scope: &BTreeMap<String, String>) -> BTreeMap<String, String> {
-    let mut out = BTreeMap::new();
+fn literal_args(step: &Step, scope: &BTreeMap<String, String>, origins: &BTreeMap<String, Written>) -> Args {
+    let (mut out, mut written) = (BTreeMap::new(), BTreeMap::new());
     for (k, v) in &step.with {
         let Some(s) = v.as_scalar() else { continue };
         let text = s.as_str().trim();
-        let value = match text.strip_prefix("${").and_then(|r| r.strip_suffix('}')) {
-            Some(name) => scope.get(name.trim()).cloned(),
-            None if !text.contains("${") => Some(text.to_string()),
-            None => None,
+        let (value, origin) = match text.strip_prefix("${").and_then(|r| r.strip_suffix('}')) {
+            Some(name) => (scope.get(name.trim()).cloned(), origins.get(name.trim()).cloned()),
+            None if !text.contains("${") => (
+                Some(text.to_string()),
+                Some(Written {
+                    at: *v.span(),
+                    through: None,
+                }),
+            ),
+            None => (None, None),
         };
         if let Some(v) = value {
             out.insert(k.as_str().to_string(), v);
         }
+        if let Some(o) = origin {
+            written.insert(k.as_str().to_string(), o);
+        }
     }
-    out
+    (out, written)
 }

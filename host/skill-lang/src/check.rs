@@ -5,7 +5,7 @@ use crate::diag::{Report, unknown_hint};
 use crate::primitives::{Param, Signature};
 use crate::skill::SkillDef;
 use crate::syntax::Step;
-use crate::types::{CellNames, Type, check_literal};
+use crate::types::{CellNames, Range, Type, check_literal};
 use marked_yaml::Node;
 use std::collections::BTreeMap;
 
@@ -43,6 +43,7 @@ impl<'a> Checker<'a> {
         for p in &s.params {
             if let Some(d) = &p.default {
                 self.value(d, &p.ty, &scope, report);
+                in_range(d, p.name.as_str(), p.range.as_ref(), report);
             }
             scope.push((p.name.as_str().to_string(), p.ty.clone()));
         }
@@ -66,7 +67,10 @@ impl<'a> Checker<'a> {
             }
             for (k, v) in &step.with {
                 match sig.params.iter().find(|p| p.name == k.as_str()) {
-                    Some(p) => self.value(v, &p.ty, &scope, report),
+                    Some(p) => {
+                        self.value(v, &p.ty, &scope, report);
+                        in_range(v, &p.name, p.range.as_ref(), report);
+                    }
                     None => {
                         let hint = unknown_hint(k.as_str(), sig.params.iter().map(|p| p.name.as_str()));
                         report.at(
@@ -153,6 +157,24 @@ impl<'a> Checker<'a> {
             }
         }
         Ok(ty)
+    }
+}
+
+/// A literal number outside the parameter's range, reported where it is written. (What a
+/// skill passes on to a primitive is checked with the values a program gives it: crate::ranges.)
+fn in_range(node: &Node, param: &str, range: Option<&Range>, report: &mut Report) {
+    let (Some(range), Some(text)) = (range, node.as_scalar().map(|s| s.as_str())) else {
+        return;
+    };
+    if let Ok(v) = text.trim().parse::<f64>()
+        && v.is_finite()
+        && !range.contains(v)
+    {
+        report.at(
+            node.span(),
+            format!("`{param}` is {text}, outside its range: {}", range.describe()),
+            None,
+        );
     }
 }
 
@@ -248,6 +270,7 @@ fn skill_signature(s: &SkillDef) -> Signature {
                     .as_ref()
                     .map(|d| d.as_scalar().map_or("…".into(), |s| s.as_str().to_string())),
                 doc: p.doc.clone(),
+                range: p.range.clone(),
             })
             .collect(),
         result: None,

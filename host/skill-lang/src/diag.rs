@@ -48,6 +48,15 @@ impl Report {
         &self.files[id]
     }
 
+    /// Whether a problem was reported where `span` begins.
+    pub fn has_problem_at(&self, span: &Span) -> bool {
+        span.start().is_some_and(|m| {
+            self.problems
+                .iter()
+                .any(|d| d.file == self.files[m.source()] && d.line == m.line() && d.column == m.column())
+        })
+    }
+
     /// A problem at `span` (a node of a file read through this report).
     pub fn at(&mut self, span: &Span, message: impl Into<String>, hint: Option<String>) {
         let (file, line, column) = match span.start() {

@@ -20,6 +20,7 @@ pub mod diag;
 pub mod load;
 pub mod primitives;
 pub mod program;
+pub mod ranges;
 pub mod skill;
 pub mod syntax;
 pub mod types;

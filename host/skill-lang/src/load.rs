@@ -57,7 +57,7 @@ pub fn parse_file(path: &Path, report: &mut Report) -> Option<Node> {
 /// Every skill in `dirs` (each `*.yaml`), in file-name order; a name defined twice is a problem.
 pub fn load_skills(dirs: &[PathBuf], report: &mut Report) -> Vec<SkillDef> {
     let mut by_name: BTreeMap<String, SkillDef> = BTreeMap::new();
-    let primitives: Vec<String> = crate::primitives::all().into_iter().map(|p| p.name).collect();
+    let primitives: Vec<String> = crate::primitives::all(None).into_iter().map(|p| p.name).collect();
     for dir in dirs {
         let mut files: Vec<PathBuf> = match std::fs::read_dir(dir) {
             Ok(rd) => rd
@@ -123,12 +123,15 @@ pub fn check_program_in(path: &Path, skill_dirs: &[PathBuf], workspace: Option<&
     let skills = load_skills(&dirs, &mut report);
     let names = cell.as_ref().map(CellNames::of).unwrap_or_default();
     let objects = names.objects.clone();
-    let checker = Checker::new(crate::primitives::all(), &skills, names, cell.as_ref());
+    let primitives = crate::primitives::all(cell.as_ref());
+    let checker = Checker::new(primitives.clone(), &skills, names, cell.as_ref());
     for s in &skills {
         checker.skill(s, &mut report);
     }
     checker.steps(&program.steps, vec![], &mut report);
     crate::check::cycles(&skills, &mut report);
+    let primitives = primitives.into_iter().map(|p| (p.name.clone(), p)).collect();
+    crate::ranges::check(&program.steps, &skills, &primitives, &mut report);
     let workspace = workspace.map_or_else(|| base.join(workspace_of(&program)), Path::to_path_buf);
     crate::artifacts::check(&program.steps, &skills, &objects, &workspace, &mut report);
     Checked {

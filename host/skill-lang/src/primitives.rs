@@ -1,7 +1,7 @@
 //! The host's native primitives, as the checker sees them: their parameters and results.
 //! Skills compose these; what each does is in docs/skills.md.
 
-use crate::types::Type;
+use crate::types::{Range, Type};
 
 #[derive(Debug, Clone, PartialEq)]
 pub struct Param {
@@ -11,6 +11,16 @@ pub struct Param {
     pub required: bool,
     pub default: Option<String>,
     pub doc: String,
+    /// Where a number must lie: `cellhost check` refuses a value outside it before anything
+    /// moves.
+    pub range: Option<Range>,
+}
+
+impl Param {
+    fn range(mut self, range: Range) -> Self {
+        self.range = Some(range);
+        self
+    }
 }
 
 /// What a call resolves to: a primitive or a skill, with its parameters and result.
@@ -32,6 +42,7 @@ fn p(name: &str, ty: Type, default: Option<&str>, doc: &str) -> Param {
         required: default.is_none(),
         default: default.map(Into::into),
         doc: doc.into(),
+        range: None,
     }
 }
 
@@ -63,10 +74,22 @@ fn sig(name: &str, doc: &str, params: Vec<Param>, result: Option<Type>) -> Signa
     }
 }
 
-/// Every primitive. A skill may not take a primitive's name (the `train` skill calls
-/// `train_model`).
-pub fn all() -> Vec<Signature> {
+/// Every primitive, its numbers' ranges from `cell` where the cell sets them (speed and
+/// force limits, the workspace's height). A skill may not take a primitive's name (the
+/// `train` skill calls `train_model`).
+pub fn all(cell: Option<&cell_config::CellConfig>) -> Vec<Signature> {
     use Type::*;
+    let up_to = |min: f64, max: Option<f64>, unit: &str| Range {
+        min: Some(min),
+        max,
+        unit: unit.into(),
+    };
+    // The speed limit is the cell's; a move slower than 1 mm/s is a typo, not a motion.
+    let speed = up_to(0.001, cell.map(|c| c.limits.linear_speed), "m/s");
+    let force = up_to(1.0, cell.map(|c| c.gripper.max_force), "N");
+    let tall = cell.map(|c| c.workspace.z[1] - c.workspace.z[0]);
+    let offset = || Range::new(-1.0, 1.0, "m");
+    let others = cell.map(|c| c.blocks.len().saturating_sub(1) as f64);
     let demo = || {
         record(&[
             ("dir", String),
@@ -81,7 +104,7 @@ pub fn all() -> Vec<Signature> {
             "Move the tool in a straight line to a pose and wait until it is there.",
             vec![
                 p("pose", Pose, None, "a named pose of the cell or {xyz, yaw_deg}"),
-                p("speed", Number, Some("0.1"), "m/s"),
+                p("speed", Number, Some("0.1"), "m/s").range(speed.clone()),
             ],
             None,
         ),
@@ -89,16 +112,17 @@ pub fn all() -> Vec<Signature> {
             "move_by",
             "Move the tool by an offset in the base frame and turn it about the vertical.",
             vec![
-                p("dx", Number, Some("0"), "m"),
-                p("dy", Number, Some("0"), "m"),
-                p("dz", Number, Some("0"), "m"),
+                p("dx", Number, Some("0"), "m").range(offset()),
+                p("dy", Number, Some("0"), "m").range(offset()),
+                p("dz", Number, Some("0"), "m").range(offset()),
                 p(
                     "dyaw_deg",
                     Number,
                     Some("0"),
                     "degrees, counter-clockwise from above",
-                ),
-                p("speed", Number, Some("0.05"), "m/s"),
+                )
+                .range(Range::new(-360.0, 360.0, "degrees")),
+                p("speed", Number, Some("0.05"), "m/s").range(speed),
             ],
             None,
         ),
@@ -107,7 +131,7 @@ pub fn all() -> Vec<Signature> {
             "Open or close the gripper; closing reports what it holds.",
             vec![
                 p("action", words(&["open", "close"]), None, ""),
-                opt("force", Number, "N, default the cell's"),
+                opt("force", Number, "N, default the cell's").range(force),
             ],
             record(&[("width", Number), ("holding", Bool)]),
         ),
@@ -155,8 +179,12 @@ pub fn all() -> Vec<Signature> {
                     Some("multi"),
                     "",
                 ),
-                opt("iterations", Integer, "default the recipe's"),
-                p("seed", Integer, Some("0"), ""),
+                opt("iterations", Integer, "default the recipe's").range(Range::new(
+                    1.0,
+                    100_000.0,
+                    "iterations",
+                )),
+                p("seed", Integer, Some("0"), "").range(Range::at_least(0.0, "")),
             ],
             record(&[("model", String), ("validation_accuracy", Number)]),
         ),
@@ -171,7 +199,7 @@ pub fn all() -> Vec<Signature> {
                     Some("vision-grasp"),
                     "",
                 ),
-                p("timeout_s", Number, Some("20"), ""),
+                p("timeout_s", Number, Some("20"), "").range(Range::new(0.1, 600.0, "s")),
                 p(
                     "config",
                     String,
@@ -184,13 +212,13 @@ pub fn all() -> Vec<Signature> {
         sig(
             "descend",
             "Move straight down to a height above the table (the demonstration's grasp height).",
-            vec![p("height", Number, None, "m above the table")],
+            vec![p("height", Number, None, "m above the table").range(up_to(0.0, tall, "m"))],
             None,
         ),
         sig(
             "lift",
             "Move straight up.",
-            vec![p("by", Number, Some("0.1"), "m")],
+            vec![p("by", Number, Some("0.1"), "m").range(up_to(0.0, tall, "m"))],
             None,
         ),
         sig(
@@ -209,7 +237,12 @@ pub fn all() -> Vec<Signature> {
                 ("colour_distance", Number),
             ]),
         ),
-        sig("wait", "Wait.", vec![p("seconds", Number, None, "")], None),
+        sig(
+            "wait",
+            "Wait.",
+            vec![p("seconds", Number, None, "").range(Range::new(0.0, 3600.0, "s"))],
+            None,
+        ),
         sig(
             "log",
             "Write a line to the run's log.",
@@ -222,10 +255,10 @@ pub fn all() -> Vec<Signature> {
         "Move the object up to `offset_m` from where it was taught and turn it up to `turn_deg`, with others around it (simulator only).",
         vec![
             p("object", Object, None, ""),
-            p("offset_m", Number, Some("0.08"), ""),
-            p("turn_deg", Number, Some("45"), ""),
-            p("others", Integer, Some("3"), "other blocks around it"),
-            p("seed", Integer, Some("0"), ""),
+            p("offset_m", Number, Some("0.08"), "").range(Range::new(0.0, 0.15, "m")),
+            p("turn_deg", Number, Some("45"), "").range(Range::new(0.0, 180.0, "degrees")),
+            p("others", Integer, Some("3"), "other blocks around it").range(up_to(0.0, others, "")),
+            p("seed", Integer, Some("0"), "").range(Range::at_least(0.0, "")),
         ],
         None,
     );

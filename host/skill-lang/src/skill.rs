@@ -16,7 +16,7 @@
 
 use crate::diag::{Report, unknown_hint};
 use crate::syntax::{Step, fields, is_name, scalar, steps};
-use crate::types::{TYPE_NAMES, Type};
+use crate::types::{Range, TYPE_NAMES, Type};
 use marked_yaml::Node;
 use marked_yaml::types::MarkedScalarNode;
 
@@ -26,6 +26,8 @@ pub struct ParamDef {
     pub ty: Type,
     pub default: Option<Node>,
     pub doc: String,
+    /// `min`, `max` and `unit` of a number or integer.
+    pub range: Option<Range>,
 }
 
 #[derive(Debug, Clone)]
@@ -78,7 +80,13 @@ fn param(name: &MarkedScalarNode, node: &Node, report: &mut Report) -> Option<Pa
         report.at(name.span(), format!("`{}` is not a name", name.as_str()), None);
     }
     let what = format!("parameter `{}`", name.as_str());
-    let map = fields(node, &what, &["type"], &["default", "doc", "values"], report)?;
+    let map = fields(
+        node,
+        &what,
+        &["type"],
+        &["default", "doc", "values", "min", "max", "unit"],
+        report,
+    )?;
     let tname = scalar(map, "type", report)?;
     let values: Vec<String> = map
         .get_sequence("values")
@@ -96,9 +104,37 @@ fn param(name: &MarkedScalarNode, node: &Node, report: &mut Report) -> Option<Pa
     if matches!(&ty, Type::Enum(v) if v.is_empty()) {
         report.at(map.span(), format!("{what}: an enum needs `values: [...]`"), None);
     }
+    let bound = |key: &str, report: &mut Report| {
+        let node = map.get_scalar(key)?;
+        let v = node.as_str().parse::<f64>().ok().filter(|v| v.is_finite());
+        if v.is_none() {
+            report.at(node.span(), format!("{what}: `{key}` must be a number"), None);
+        }
+        v
+    };
+    let (min, max) = (bound("min", report), bound("max", report));
+    let unit = map.get_scalar("unit").map(|u| u.as_str().to_string());
+    let range = (min.is_some() || max.is_some() || unit.is_some()).then(|| Range {
+        min,
+        max,
+        unit: unit.unwrap_or_default(),
+    });
+    if range.is_some() && !matches!(ty, Type::Number | Type::Integer) {
+        report.at(
+            map.span(),
+            format!("{what}: `min`, `max` and `unit` are for a number or an integer"),
+            None,
+        );
+    }
+    if let (Some(a), Some(b)) = (min, max)
+        && a > b
+    {
+        report.at(map.span(), format!("{what}: `min` {a} is above `max` {b}"), None);
+    }
     Some(ParamDef {
         name: name.clone(),
         ty,
+        range,
         default: map.get_node("default").cloned(),
         doc: scalar(map, "doc", report)
             .map(|d| d.as_str().to_string())

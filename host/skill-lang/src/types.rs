@@ -68,6 +68,8 @@ pub struct CellNames {
     pub known: bool,
     pub objects: Vec<String>,
     pub poses: Vec<String>,
+    /// The box the tool stays in: a pose written as numbers must lie inside it.
+    pub workspace: Option<cell_config::Workspace>,
 }
 
 impl CellNames {
@@ -80,6 +82,7 @@ impl CellNames {
                 .flat_map(|b| [b.name.clone(), b.id.clone()])
                 .collect(),
             poses: cell.poses.keys().cloned().collect(),
+            workspace: Some(cell.workspace),
         }
     }
 }
@@ -173,7 +176,34 @@ fn check_pose(node: &Node, names: &CellNames, report: &mut Report) {
                 })
             };
             match m.get_node("xyz") {
-                Some(xyz) if numbers(xyz) == Some(true) => {}
+                Some(xyz) if numbers(xyz) == Some(true) => {
+                    let v: Vec<f64> = xyz
+                        .as_sequence()
+                        .into_iter()
+                        .flat_map(|s| s.iter())
+                        .filter_map(|n| n.as_scalar()?.as_str().parse().ok())
+                        .collect();
+                    if let Some(w) = &names.workspace
+                        && !w.contains([v[0], v[1], v[2]])
+                    {
+                        report.at(
+                            xyz.span(),
+                            format!(
+                                "[{}, {}, {}] is outside the cell's workspace: x {} to {}, y {} to {}, z {} to {} m",
+                                short(v[0]),
+                                short(v[1]),
+                                short(v[2]),
+                                short(w.x[0]),
+                                short(w.x[1]),
+                                short(w.y[0]),
+                                short(w.y[1]),
+                                short(w.z[0]),
+                                short(w.z[1])
+                            ),
+                            None,
+                        );
+                    }
+                }
                 Some(xyz) => report.at(xyz.span(), "xyz must be three numbers, metres", None),
                 None => report.at(node.span(), "a pose needs xyz: [x, y, z]", None),
             }
@@ -187,4 +217,88 @@ fn check_pose(node: &Node, names: &CellNames, report: &mut Report) {
             Some("a named pose of the cell, or {xyz: [x, y, z], yaw_deg: a}".into()),
         ),
     }
+}
+
+/// The values a number may take, both ends included, either one open; with its unit for the
+/// messages (metres, seconds...).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Range {
+    pub min: Option<f64>,
+    pub max: Option<f64>,
+    pub unit: String,
+}
+
+impl Range {
+    pub fn new(min: f64, max: f64, unit: &str) -> Self {
+        Self {
+            min: Some(min),
+            max: Some(max),
+            unit: unit.into(),
+        }
+    }
+
+    pub fn at_least(min: f64, unit: &str) -> Self {
+        Self {
+            min: Some(min),
+            max: None,
+            unit: unit.into(),
+        }
+    }
+
+    pub fn contains(&self, v: f64) -> bool {
+        self.min.is_none_or(|m| v >= m) && self.max.is_none_or(|m| v <= m)
+    }
+
+    /// Whether every value of this range is one of `outer`'s.
+    pub fn within(&self, outer: &Range) -> bool {
+        let low = match (self.min, outer.min) {
+            (_, None) => true,
+            (Some(a), Some(b)) => a >= b,
+            (None, Some(_)) => false,
+        };
+        let high = match (self.max, outer.max) {
+            (_, None) => true,
+            (Some(a), Some(b)) => a <= b,
+            (None, Some(_)) => false,
+        };
+        low && high
+    }
+
+    /// The values both allow (a skill parameter passed on to two primitives).
+    pub fn and(&self, other: &Range) -> Range {
+        let pick = |a: Option<f64>, b: Option<f64>, f: fn(f64, f64) -> f64| match (a, b) {
+            (Some(a), Some(b)) => Some(f(a, b)),
+            (a, b) => a.or(b),
+        };
+        Range {
+            min: pick(self.min, other.min, f64::max),
+            max: pick(self.max, other.max, f64::min),
+            unit: if self.unit.is_empty() {
+                other.unit.clone()
+            } else {
+                self.unit.clone()
+            },
+        }
+    }
+
+    /// "0.001 to 0.25 m/s", "at least 0", "at most 9 s".
+    pub fn describe(&self) -> String {
+        let unit = if self.unit.is_empty() {
+            String::new()
+        } else {
+            format!(" {}", self.unit)
+        };
+        match (self.min, self.max) {
+            (Some(a), Some(b)) => format!("{} to {}{unit}", short(a), short(b)),
+            (Some(a), None) => format!("at least {}{unit}", short(a)),
+            (None, Some(b)) => format!("at most {}{unit}", short(b)),
+            (None, None) => "any number".into(),
+        }
+    }
+}
+
+/// A bound as a person writes it: 0.646, not 0.6459999999999999.
+pub fn short(v: f64) -> String {
+    let s = format!("{v:.6}");
+    s.trim_end_matches('0').trim_end_matches('.').to_string()
 }
