@@ -78,8 +78,12 @@ enum Command {
 }
 
 /// The skills shipped with the host.
+/// `CELLHOST_SKILLS` where it is set (an installed controller's skills, or a frozen copy an
+/// evaluation runs with), else the source tree's skills/.
 fn default_skills() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../skills")
+    std::env::var_os("CELLHOST_SKILLS")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../skills"))
 }
 
 /// The plugins built by `cargo xtask setup`, next to this binary's build folder.

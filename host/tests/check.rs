@@ -109,3 +109,23 @@ fn run_refuses_a_kernel_path_this_cpu_cannot_run_before_it_looks_for_the_cell() 
         assert!(!stderr.contains("panicked"), "{stderr}");
     }
 }
+
+#[test]
+fn the_skills_are_the_ones_cellhost_skills_names() {
+    let empty = std::env::temp_dir().join(format!("cellhost-no-skills-{}", std::process::id()));
+    std::fs::create_dir_all(&empty).unwrap();
+    let check = |skills: Option<&std::path::Path>| {
+        let mut c = Command::new(env!("CARGO_BIN_EXE_cellhost"));
+        c.args(["check", "cells/panda-blocks/programs/teach-all.yaml"])
+            .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/.."));
+        if let Some(s) = skills {
+            c.env("CELLHOST_SKILLS", s);
+        }
+        c.output().unwrap()
+    };
+    assert!(check(None).status.success());
+    let out = check(Some(&empty));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("no primitive or skill `teach`"), "{stderr}");
+}

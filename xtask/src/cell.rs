@@ -18,15 +18,20 @@ impl Drop for Killed {
 
 /// Starts panda-sim (the workspace build) on a free port; returns it and its endpoint once it is ready.
 pub fn start_sim(root: &Path, clock: &str) -> anyhow::Result<(Killed, String)> {
-    start_sim_at(&root.join("target/debug/panda-sim"), clock)
+    start_sim_at(&root.join("target/debug/panda-sim"), clock, None)
 }
 
 /// Starts the panda-sim binary `exe` on a free port (as [`start_sim`]).
-pub fn start_sim_at(exe: &Path, clock: &str) -> anyhow::Result<(Killed, String)> {
+/// `cell`: its cell.yaml (default: the one panda-sim was built with).
+pub fn start_sim_at(exe: &Path, clock: &str, cell: Option<&Path>) -> anyhow::Result<(Killed, String)> {
     let port = std::net::TcpListener::bind("127.0.0.1:0")?.local_addr()?.port();
     let endpoint = format!("tcp/127.0.0.1:{port}");
     let mut child = Command::new(exe)
         .args(["--clock", clock, "--listen", &endpoint])
+        .args(
+            cell.iter()
+                .flat_map(|c| [std::ffi::OsStr::new("--cell"), c.as_os_str()]),
+        )
         .stdout(Stdio::piped())
         .spawn()
         .context("starting panda-sim")?;

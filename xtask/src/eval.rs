@@ -55,7 +55,8 @@ pub struct Options {
     pub dir: Option<PathBuf>,
 }
 
-const CELL: &str = "cells/panda-blocks/cell.yaml";
+/// The cell, as the source tree holds it; a run works on its own copy (`freeze`).
+const CELL_DIR: &str = "cells/panda-blocks";
 const QUICK_OBJECTS: [&str; 2] = ["red_cube", "orange_cross"];
 /// The quick variant's paper protocol: a short training, only to run it. Its trainings by
 /// the train skill keep the defaults: a shorter one is what the check after training refuses
@@ -71,7 +72,8 @@ pub fn run(root: &Path, o: &Options) -> anyhow::Result<()> {
     let name = if o.quick { "quick" } else { o.name.as_str() };
     let dir = o.dir.clone().unwrap_or_else(|| root.join("runs/eval").join(name));
     std::fs::create_dir_all(&dir).with_context(|| format!("{}: cannot create", dir.display()))?;
-    let cell = root.join(CELL);
+    let build = freeze(root, &dir)?;
+    let cell = build.join(CELL_DIR).join("cell.yaml");
     let objects: Vec<String> = match (o.quick, o.objects.is_empty()) {
         (true, _) => QUICK_OBJECTS.iter().map(|s| s.to_string()).collect(),
         (false, false) => o.objects.clone(),
@@ -79,9 +81,13 @@ pub fn run(root: &Path, o: &Options) -> anyhow::Result<()> {
     };
     let seeds = if o.quick { vec![0] } else { o.seeds.clone() };
     let (scenes, episodes) = if o.quick { (2, 2) } else { (o.scenes, o.episodes) };
-    let build = freeze(root, &dir)?;
     let bin = |n: &str| build.join("debug").join(n);
-    let cellhost = bin("cellhost");
+    // Every cellhost of the run with the run's own skills.
+    let host = || {
+        let mut c = Command::new(bin("cellhost"));
+        c.env("CELLHOST_SKILLS", build.join("skills"));
+        c
+    };
     let started = std::time::Instant::now();
     let stage = |what: &str| {
         println!(
@@ -90,16 +96,16 @@ pub fn run(root: &Path, o: &Options) -> anyhow::Result<()> {
         )
     };
     write_run(root, &dir, o)?;
-    let (_sim, endpoint) = start_sim_at(&bin("panda-sim"), &o.clock)?;
+    let (_sim, endpoint) = start_sim_at(&bin("panda-sim"), &o.clock, Some(&cell))?;
     let connect = ["--connect", endpoint.as_str()];
 
     // Every block taught once; the training seeds' workspaces share the demonstrations.
     let teach = dir.join("teach");
     if !teach.join("demos").exists() {
         stage("teaching every block (the simulator's operator)");
-        sh(Command::new(&cellhost)
+        sh(host()
             .arg("run")
-            .arg(root.join("cells/panda-blocks/programs/teach-all.yaml"))
+            .arg(build.join(CELL_DIR).join("programs/teach-all.yaml"))
             .arg("--workspace")
             .arg(&teach)
             .args(connect))?;
@@ -128,7 +134,7 @@ pub fn run(root: &Path, o: &Options) -> anyhow::Result<()> {
                     std::path::absolute(&ws)?.display()
                 ),
             )?;
-            let mut run = Command::new(&cellhost);
+            let mut run = host();
             run.arg("run").arg(&program).args(connect);
             // A model the check refuses is a result, not a reason to stop: its episodes fail.
             let status = run.status().context("running cellhost")?;
@@ -138,13 +144,15 @@ pub fn run(root: &Path, o: &Options) -> anyhow::Result<()> {
         }
     }
 
-    let vision_grasp = root.join("target/wasm32-wasip2/release/vision_grasp.wasm");
+    let vision_grasp = build.join("wasm32-wasip2/release/vision_grasp.wasm");
     for object in &objects {
         let out = dir.join("scenes").join(object);
         if !out.join("scenes.yaml").exists() {
             stage(&format!("recording {scenes} held-out scenes of {object}"));
-            sh(Command::new(&cellhost)
+            sh(host()
                 .args(["eval", "scenes", "--object", object, "--split", &o.split])
+                .arg("--cell")
+                .arg(&cell)
                 .args(["--count", &scenes.to_string()])
                 .arg("--workspace")
                 .arg(&teach)
@@ -160,7 +168,7 @@ pub fn run(root: &Path, o: &Options) -> anyhow::Result<()> {
                 continue;
             }
             std::fs::create_dir_all(ws.join("detect"))?;
-            let status = Command::new(&cellhost)
+            let status = host()
                 .args(["eval", "detect"])
                 .arg(&out)
                 .arg("--model")
@@ -185,8 +193,10 @@ pub fn run(root: &Path, o: &Options) -> anyhow::Result<()> {
         for &seed in &seeds {
             stage(&format!("grasp episodes, training seed {seed}"));
             let ws = dir.join(format!("seed-{seed}"));
-            let status = Command::new(&cellhost)
+            let status = host()
                 .args(["eval", "episodes", "--split", &o.split])
+                .arg("--cell")
+                .arg(&cell)
                 .args(["--episodes", &episodes.to_string()])
                 .arg("--objects")
                 .arg(objects.join(","))
@@ -232,7 +242,7 @@ pub fn run(root: &Path, o: &Options) -> anyhow::Result<()> {
     if let Some(parent) = records.parent() {
         std::fs::create_dir_all(parent)?;
     }
-    sh(Command::new(&cellhost)
+    sh(host()
         .args(["eval", "report", "--run"])
         .arg(&dir)
         .arg("--records")
@@ -264,10 +274,10 @@ pub fn run(root: &Path, o: &Options) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// The binaries and plugins the run runs (`<dir>/build`, laid out as target/ is, so that
-/// cellhost finds its plugins beside itself), copied there when the run starts. A full run
-/// takes hours: a rebuild beside it must not mix two builds into one record, and a resumed
-/// run goes on with the build its run.json names.
+/// What the run runs, copied into `<dir>/build` when it starts: the binaries and plugins (laid
+/// out as target/ is, so that cellhost finds its plugins beside itself), the skills and the
+/// cell. A full run takes hours: work on the tree beside it (a rebuild, a skill file edited)
+/// must not mix into one record, and a resumed run goes on with what its run.json names.
 fn freeze(root: &Path, dir: &Path) -> anyhow::Result<PathBuf> {
     let build = dir.join("build");
     if build.exists() {
@@ -293,6 +303,11 @@ fn freeze(root: &Path, dir: &Path) -> anyhow::Result<PathBuf> {
         if path.extension().is_some_and(|e| e == "wasm") {
             copy(&path, &partial.join("wasm32-wasip2/release"))?;
         }
+    }
+    for source in ["skills", CELL_DIR] {
+        let to = partial.join(source);
+        std::fs::create_dir_all(to.parent().context("a parent")?)?;
+        sh(Command::new("cp").arg("-a").arg(root.join(source)).arg(&to))?;
     }
     std::fs::rename(&partial, &build)?;
     Ok(build)
