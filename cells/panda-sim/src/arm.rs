@@ -240,7 +240,15 @@ impl Arm {
         }
         let speed = match req.speed {
             None => self.limits.linear_speed,
-            Some(s) if s.is_finite() && s > 0.0 => s.min(self.limits.linear_speed),
+            // Above the cell's limit is refused, not quietly slowed: the client asked for a
+            // motion this cell will not make.
+            Some(s) if s.is_finite() && s > self.limits.linear_speed => {
+                return bad(format!(
+                    "speed {s} m/s is above the cell's limit {} m/s (limits.linear_speed)",
+                    self.limits.linear_speed
+                ));
+            }
+            Some(s) if s.is_finite() && s > 0.0 => s,
             Some(s) => return bad(format!("speed {s} must be a positive number of m/s")),
         };
         let xyz = req.pose.xyz();

@@ -294,7 +294,10 @@ impl Sim {
     }
 
     pub fn gripper_width(&self) -> f64 {
-        self.scene.finger_qpos.iter().map(|&a| self.data.qpos()[a]).sum()
+        // The fingers' contacts let them pass each other by a hair (-3.8e-12 m closed on
+        // nothing): a width is never below 0.
+        let width: f64 = self.scene.finger_qpos.iter().map(|&a| self.data.qpos()[a]).sum();
+        width.max(0.0)
     }
 
     fn tcp(&self) -> Isometry3<f64> {

@@ -34,7 +34,7 @@ fn malformed_and_absurd_commands_are_refused_and_the_cell_keeps_running() {
     let k = c.keys().clone();
 
     // Queries: each refusal names what is wrong.
-    let cases: [(&str, &str, ErrorCode, &str); 9] = [
+    let cases: [(&str, &str, ErrorCode, &str); 11] = [
         (&k.cmd_move(), "{not json", ErrorCode::BadRequest, "JSON"),
         (
             &k.cmd_move(),
@@ -71,6 +71,18 @@ fn malformed_and_absurd_commands_are_refused_and_the_cell_keeps_running() {
             r#"{"v":1,"pose":[0.5,0,0.3,0,1,0,0],"speed":-1}"#,
             ErrorCode::BadRequest,
             "speed",
+        ),
+        (
+            &k.cmd_move(),
+            r#"{"v":1,"pose":[0.5,0,0.3,0,1,0,0],"speed":5}"#,
+            ErrorCode::BadRequest,
+            "above the cell's limit 0.25 m/s",
+        ),
+        (
+            &k.cmd_move(),
+            r#"{"v":"1","pose":[0.5,0,0.3,0,1,0,0]}"#,
+            ErrorCode::BadRequest,
+            "`v` is \"1\"; the protocol version is the number 1",
         ),
         (
             &k.cmd_gripper(),

@@ -28,4 +28,24 @@ fn python_zenoh_client_reads_frames_and_drives_the_arm() {
     assert_eq!(report["frame"], serde_json::json!([640, 480]));
     assert_eq!(report["objects"], 10);
     assert!(report["moved_x_m"].as_f64().unwrap() > 0.02);
+    // What the protocol document says of each refusal, as a client in another language sees it.
+    let refusal = |name: &str, code: &str, says: &str| {
+        let r = &report["refusals"][name];
+        assert_eq!(r["code"], code, "{name}: {r}");
+        let message = r["message"].as_str().unwrap_or_default();
+        assert!(message.contains(says), "{name}: {message}");
+    };
+    refusal(
+        "v_as_text",
+        "bad_request",
+        "`v` is \"1\"; the protocol version is the number 1",
+    );
+    refusal(
+        "speed_over_the_limit",
+        "bad_request",
+        "above the cell's limit 0.25 m/s",
+    );
+    refusal("force_over_the_limit", "bad_request", "force 500");
+    let width = report["closed_width_m"].as_f64().unwrap();
+    assert!((0.0..0.002).contains(&width), "closed on nothing: {width} m");
 }

@@ -10,6 +10,8 @@ pub enum ProtocolError {
     Json(String),
     #[error("message has no `v` field (the protocol version, {VERSION})")]
     NoVersion,
+    #[error("`v` is {0}; the protocol version is the number {VERSION}")]
+    BadVersion(String),
     #[error("unknown protocol version {0}; this side speaks {VERSION}")]
     UnknownVersion(u64),
     #[error("bad message: {0}")]
@@ -20,9 +22,10 @@ pub enum ProtocolError {
 pub fn decode<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, ProtocolError> {
     let value: serde_json::Value =
         serde_json::from_slice(bytes).map_err(|e| ProtocolError::Json(e.to_string()))?;
-    match value.get("v").and_then(serde_json::Value::as_u64) {
+    match value.get("v").map(|v| (v, v.as_u64())) {
         None => return Err(ProtocolError::NoVersion),
-        Some(v) if v != VERSION as u64 => return Err(ProtocolError::UnknownVersion(v)),
+        Some((v, None)) => return Err(ProtocolError::BadVersion(v.to_string())),
+        Some((_, Some(v))) if v != VERSION as u64 => return Err(ProtocolError::UnknownVersion(v)),
         Some(_) => {}
     }
     serde_json::from_value(value).map_err(|e| ProtocolError::Fields(e.to_string()))
@@ -48,6 +51,16 @@ mod tests {
             Err(ProtocolError::UnknownVersion(9))
         ));
         assert!(matches!(decode::<Twist>(b"[1,2"), Err(ProtocolError::Json(_))));
+        // Present but not the number: said so, not "no `v` field".
+        let e = decode::<Twist>(br#"{"v":"1"}"#).unwrap_err();
+        assert!(matches!(e, ProtocolError::BadVersion(_)), "{e}");
+        assert_eq!(
+            e.to_string(),
+            "`v` is \"1\"; the protocol version is the number 1"
+        );
+        // JSON has no NaN or infinity; a number past a double's range is not JSON either.
+        let e = decode::<Twist>(br#"{"v":1,"vx":1e999,"vy":0,"vz":0,"wz":0}"#).unwrap_err();
+        assert!(matches!(e, ProtocolError::Json(_)), "{e}");
         let e = decode::<MoveRequest>(br#"{"v":1,"pose":[0,0,0,1,0,0,0],"speeed":1}"#).unwrap_err();
         assert!(e.to_string().contains("speeed"), "{e}");
     }

@@ -76,8 +76,27 @@ def main() -> int:
     # Half the commanded 4 cm: the arm accelerates into the twist and the deadman may cut
     # a twist that arrives late.
     ok = held_s >= 1.0 and dx > 0.5 * 0.04 * held_s
+
+    # Refusals as the document states them: an error reply with a code and what was found.
+    def refused(key, request):
+        reply = next(iter(session.get(f"{prefix}/{key}", payload=json.dumps(request), timeout=5.0)))
+        if reply.ok is not None:
+            return None
+        return json.loads(reply.err.payload.to_bytes())
+
+    pose = [0.5, 0.0, 0.3, 0.0, 1.0, 0.0, 0.0]
+    refusals = {
+        "v_as_text": refused("cmd/move", {"v": "1", "pose": pose}),
+        "speed_over_the_limit": refused("cmd/move", {"v": 1, "pose": pose, "speed": 5}),
+        "force_over_the_limit": refused("cmd/gripper", {"v": 1, "action": "close", "force": 500}),
+    }
+    # Closed on nothing: the width is 0, never a hair below.
+    closed = json.loads(next(iter(session.get(f"{prefix}/cmd/gripper", payload=json.dumps(
+        {"v": 1, "action": "close"}), timeout=10.0))).ok.payload.to_bytes())
+    ok = ok and closed["width"] >= 0.0 and all(r is not None for r in refusals.values())
     print(json.dumps({"frame": [meta["width"], meta["height"]], "seq": meta["seq"], "centre_rgb": rgb,
-                      "objects": len(truth["objects"]), "moved_x_m": dx, "held_s": held_s, "mode": after["mode"], "ok": ok}))
+                      "objects": len(truth["objects"]), "moved_x_m": dx, "held_s": held_s, "mode": after["mode"],
+                      "refusals": refusals, "closed_width_m": closed["width"], "ok": ok}))
     session.close()
     return 0 if ok else 1
 
