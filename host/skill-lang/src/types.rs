@@ -249,38 +249,6 @@ impl Range {
         self.min.is_none_or(|m| v >= m) && self.max.is_none_or(|m| v <= m)
     }
 
-    /// Whether every value of this range is one of `outer`'s.
-    pub fn within(&self, outer: &Range) -> bool {
-        let low = match (self.min, outer.min) {
-            (_, None) => true,
-            (Some(a), Some(b)) => a >= b,
-            (None, Some(_)) => false,
-        };
-        let high = match (self.max, outer.max) {
-            (_, None) => true,
-            (Some(a), Some(b)) => a <= b,
-            (None, Some(_)) => false,
-        };
-        low && high
-    }
-
-    /// The values both allow (a skill parameter passed on to two primitives).
-    pub fn and(&self, other: &Range) -> Range {
-        let pick = |a: Option<f64>, b: Option<f64>, f: fn(f64, f64) -> f64| match (a, b) {
-            (Some(a), Some(b)) => Some(f(a, b)),
-            (a, b) => a.or(b),
-        };
-        Range {
-            min: pick(self.min, other.min, f64::max),
-            max: pick(self.max, other.max, f64::min),
-            unit: if self.unit.is_empty() {
-                other.unit.clone()
-            } else {
-                self.unit.clone()
-            },
-        }
-    }
-
     /// "0.001 to 0.25 m/s", "at least 0", "at most 9 s".
     pub fn describe(&self) -> String {
         let unit = if self.unit.is_empty() {
