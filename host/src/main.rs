@@ -41,6 +41,10 @@ enum Command {
         /// Where the cell is, e.g. tcp/127.0.0.1:7447 (default: where cell.yaml says it listens).
         #[arg(long)]
         connect: Vec<String>,
+        /// Reach the cell through a zenoh router (client mode) instead of directly, whatever
+        /// cell.yaml's `zenoh.mode` says; --connect names the router.
+        #[arg(long)]
+        via_router: bool,
         /// Use this workspace (demos/, models/, reports/) instead of the program's.
         #[arg(long)]
         workspace: Option<PathBuf>,
@@ -104,7 +108,7 @@ fn skills_or_default(skills: Vec<PathBuf>) -> Vec<PathBuf> {
 
 fn jog(cell: &std::path::Path, connect: &[String]) -> anyhow::Result<()> {
     let config = cell_config::CellConfig::load(cell)?;
-    let endpoints = cellhost::run::endpoints(&config, connect);
+    let endpoints = cellhost::run::endpoints(&config, connect, false);
     let mut c = cell_client::Cell::connect(&config, &endpoints)?;
     c.interrupt_on(cellhost::run::interrupt_flag()?);
     c.wait_alive(std::time::Duration::from_secs(10))?;
@@ -186,6 +190,7 @@ fn main() -> ExitCode {
             program,
             skills,
             connect,
+            via_router,
             workspace,
             plugins,
             train_iterations,
@@ -195,6 +200,7 @@ fn main() -> ExitCode {
                 program,
                 skills: skills_or_default(skills),
                 connect,
+                via_router,
                 workspace,
                 options: cellhost::ctx::RunOptions {
                     plugins_dir: plugins.unwrap_or_else(default_plugins),

@@ -19,6 +19,8 @@ pub struct RunArgs {
     pub skills: Vec<PathBuf>,
     /// Where the cell is (default: where cell.yaml says it listens).
     pub connect: Vec<String>,
+    /// Reach the cell through a router (client mode), whatever cell.yaml says.
+    pub via_router: bool,
     pub workspace: Option<PathBuf>,
     pub options: RunOptions,
 }
@@ -35,12 +37,19 @@ pub enum Ended {
     Interrupted,
 }
 
-pub fn endpoints(cell: &cell_config::CellConfig, connect: &[String]) -> Endpoints {
+/// How the host reaches the cell, as cell.yaml says: directly (the cell a peer or a router,
+/// at its listen endpoints) or through a router both connect to as clients (`zenoh.connect`).
+/// `connect` (the command line) overrides where, `via_router` how.
+pub fn endpoints(cell: &cell_config::CellConfig, connect: &[String], via_router: bool) -> Endpoints {
+    let (mode, at) = match (cell.zenoh.mode, via_router) {
+        (ZenohMode::Client, _) | (_, true) => (ZenohMode::Client, &cell.zenoh.connect),
+        (ZenohMode::Peer | ZenohMode::Router, false) => (ZenohMode::Peer, &cell.zenoh.listen),
+    };
     Endpoints {
-        mode: ZenohMode::Peer,
+        mode,
         listen: vec![],
         connect: if connect.is_empty() {
-            cell.zenoh.listen.clone()
+            at.clone()
         } else {
             connect.to_vec()
         },
@@ -111,10 +120,11 @@ pub fn run(args: RunArgs) -> anyhow::Result<Ended> {
             .clone()
             .unwrap_or_else(|| base.join(skill_lang::load::workspace_of(program))),
     );
-    let report = Report::create(&workspace, program.name.as_str(), &args.program)?;
+    let report = Report::create(&workspace, program.name.as_str(), &args.program)
+        .context("the run's report folder cannot be written; nothing was sent to the cell")?;
     eprintln!("report: {}", report.dir.display());
     let stop = interrupt_flag()?;
-    let endpoints = endpoints(&config, &args.connect);
+    let endpoints = endpoints(&config, &args.connect, args.via_router);
     let mut cell = Cell::connect(&config, &endpoints)?;
     cell.interrupt_on(stop.clone());
     cell.wait_alive(Duration::from_secs(10))
@@ -144,6 +154,7 @@ pub fn run(args: RunArgs) -> anyhow::Result<Ended> {
     }
     ctx.report.finish(&Outcome {
         program: program.name.as_str(),
+        finished: true,
         ok: error.is_none(),
         error: error.clone(),
         wall_s: ctx.report.elapsed_s(),

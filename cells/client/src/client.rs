@@ -18,6 +18,8 @@ use zenoh::sample::{Sample, SampleKind};
 /// Waits are cut into slices this long, so that a vanished cell or an interrupt is noticed
 /// within one slice rather than at the end of a long timeout.
 const SLICE: Duration = Duration::from_millis(10);
+/// Every this many slices a wait checks that the session still has a link (100 ms).
+const LINK_EVERY: u32 = 10;
 /// How many unread events a client keeps (the oldest go first).
 const EVENTS_KEPT: usize = 256;
 
@@ -31,7 +33,9 @@ pub enum CellError {
     Refused(ErrorReply),
     #[error("the cell sent something this client cannot read: {0}")]
     Protocol(String),
-    #[error("the cell vanished (its liveliness token {key} is gone)")]
+    #[error(
+        "the cell vanished (its liveliness token {key} is gone: the cell stopped, or the link to it broke)"
+    )]
     Lost { key: String },
     #[error("interrupted")]
     Interrupted,
@@ -60,6 +64,8 @@ pub struct Cell {
     twist: Publisher<'static>,
     /// Set when the cell's liveliness token goes away (the process died, the link broke).
     lost: Arc<AtomicBool>,
+    /// Set once the token was seen: only a cell that was there can vanish.
+    seen: Arc<AtomicBool>,
     _alive: Subscriber<()>,
     /// Set by the owner (Ctrl-C): every wait returns `Interrupted`.
     interrupt: Arc<AtomicBool>,
@@ -99,11 +105,18 @@ impl Cell {
             .wait()
             .map_err(zerr)?;
         let lost = Arc::new(AtomicBool::new(false));
-        let flag = lost.clone();
+        let seen = Arc::new(AtomicBool::new(false));
+        let (flag, was_seen) = (lost.clone(), seen.clone());
         let _alive = session
             .liveliness()
             .declare_subscriber(keys.health())
-            .callback(move |s| flag.store(s.kind() == SampleKind::Delete, Ordering::SeqCst))
+            // The token as it is now, then its changes. Lost stays lost: a cell that comes
+            // back has restarted, its arm and scene are not the ones the program was using.
+            .history(true)
+            .callback(move |s| match s.kind() {
+                SampleKind::Put => was_seen.store(true, Ordering::SeqCst),
+                SampleKind::Delete => flag.store(true, Ordering::SeqCst),
+            })
             .wait()
             .map_err(zerr)?;
         Ok(Self {
@@ -114,6 +127,7 @@ impl Cell {
             events,
             twist,
             lost,
+            seen,
             _alive,
             interrupt: Arc::new(AtomicBool::new(false)),
         })
@@ -150,11 +164,21 @@ impl Cell {
         mut recv: impl FnMut(Duration) -> Result<Option<T>, CellError>,
     ) -> Result<T, CellError> {
         let deadline = Instant::now() + timeout;
+        let mut slices = 0u32;
         loop {
             self.check()?;
             let left = deadline.saturating_duration_since(Instant::now());
             if let Some(t) = recv(left.min(SLICE))? {
                 return Ok(t);
+            }
+            // A client whose router died hears no token go (zenoh 1.x keeps the router's
+            // tokens): a session with no link left has lost the cell too.
+            slices += 1;
+            let look = left.is_zero() || slices.is_multiple_of(LINK_EVERY);
+            if look && self.seen.load(Ordering::SeqCst) && !self.linked() {
+                return Err(CellError::Lost {
+                    key: self.keys.health(),
+                });
             }
             if left.is_zero() {
                 return Err(CellError::Timeout { key: key(), timeout });
@@ -164,6 +188,12 @@ impl Cell {
 
     pub fn keys(&self) -> &Keys {
         &self.keys
+    }
+
+    /// Whether the session is linked to anyone (a router, or peers: the cell among them).
+    fn linked(&self) -> bool {
+        let info = self.session.info();
+        info.routers_zid().wait().next().is_some() || info.peers_zid().wait().next().is_some()
     }
 
     /// Whether the cell's liveliness token is present now.

@@ -137,7 +137,7 @@ pub fn run(cmd: EvalCommand) -> anyhow::Result<bool> {
             let seeds = split.take(first_seed, count)?;
             let config = CellConfig::load(&cell)?;
             let demo = Demo::load(&workspace.join("demos").join(&object))?;
-            let c = cell_client::Cell::connect(&config, &crate::run::endpoints(&config, &connect))?;
+            let c = cell_client::Cell::connect(&config, &crate::run::endpoints(&config, &connect, false))?;
             c.wait_alive(Duration::from_secs(10))
                 .with_context(|| format!("no cell {}", config.id))?;
             let out = out.unwrap_or_else(|| workspace.join("scenes").join(&object));

@@ -108,7 +108,7 @@ pub fn load(path: &Path) -> anyhow::Result<Vec<Episode>> {
 
 pub fn run(plan: &Plan, stop: &std::sync::atomic::AtomicBool) -> anyhow::Result<Vec<Episode>> {
     let config = CellConfig::load(&plan.cell_file)?;
-    let c = Cell::connect(&config, &crate::run::endpoints(&config, &plan.connect))?;
+    let c = Cell::connect(&config, &crate::run::endpoints(&config, &plan.connect, false))?;
     c.wait_alive(Duration::from_secs(10))
         .with_context(|| format!("no cell {}", config.id))?;
     for dir in ["programs", "logs"] {
