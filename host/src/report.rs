@@ -1,13 +1,19 @@
 //! The report folder every run writes: the program, the log, captured frames, activation
 //! overlays, step timings and the outcome. Each line of the log and each timing is on disk
-//! when it happens, so a crash or a Ctrl-C loses nothing that came before it.
+//! when it happens, so a crash or a Ctrl-C loses nothing that came before it. Every other file
+//! is written whole or not at all, and `outcome.json` says "unfinished" from the start: a run
+//! killed outright (SIGKILL, power) leaves a folder that says so, not one that looks fine.
 
+use anyhow::Context;
 use serde::Serialize;
 use std::fs::{File, OpenOptions};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use std::time::{Instant, SystemTime};
+
+/// What `outcome.json` says until the run ends.
+pub const UNFINISHED: &str = "unfinished: the host ended before writing how the run ended (killed, or the machine stopped); the log says how far it got";
 
 pub struct Report {
     pub dir: PathBuf,
@@ -28,6 +34,8 @@ pub struct Timing {
 #[derive(Debug, Serialize)]
 pub struct Outcome<'a> {
     pub program: &'a str,
+    /// False until the run wrote how it ended.
+    pub finished: bool,
     pub ok: bool,
     pub error: Option<String>,
     pub wall_s: f64,
@@ -48,19 +56,34 @@ impl Report {
             dir = PathBuf::from(format!("{}-{n}", base.display()));
         }
         for sub in ["frames", "overlays"] {
-            std::fs::create_dir_all(dir.join(sub))?;
+            let path = dir.join(sub);
+            std::fs::create_dir_all(&path).with_context(|| format!("{}: cannot create", path.display()))?;
         }
-        std::fs::copy(program_file, dir.join("program.yaml"))?;
+        let copy = dir.join("program.yaml");
+        std::fs::copy(program_file, &copy).with_context(|| format!("{}: cannot write", copy.display()))?;
+        let log_path = dir.join("log.txt");
         let log = OpenOptions::new()
             .create(true)
             .append(true)
-            .open(dir.join("log.txt"))?;
-        Ok(Self {
+            .open(&log_path)
+            .with_context(|| format!("{}: cannot write", log_path.display()))?;
+        let report = Self {
             dir,
             log: Mutex::new(log),
             start: Instant::now(),
             timings: Mutex::new(vec![]),
-        })
+        };
+        write_json(
+            &report.dir.join("outcome.json"),
+            &Outcome {
+                program: program_name,
+                finished: false,
+                ok: false,
+                error: Some(UNFINISHED.into()),
+                wall_s: 0.0,
+            },
+        )?;
+        Ok(report)
     }
 
     pub fn elapsed_s(&self) -> f64 {
@@ -72,8 +95,8 @@ impl Report {
         let line = format!("[{:8.3} s] {}", self.elapsed_s(), line.as_ref());
         eprintln!("{line}");
         let mut f = self.log.lock().unwrap_or_else(|e| e.into_inner());
-        let _ = writeln!(f, "{line}");
-        let _ = f.flush();
+        // One write per line: a process killed between two writes leaves whole lines.
+        let _ = f.write_all(format!("{line}\n").as_bytes());
     }
 
     pub fn frame_path(&self, name: &str) -> PathBuf {
@@ -82,6 +105,13 @@ impl Report {
 
     pub fn overlay_path(&self, name: &str) -> PathBuf {
         self.dir.join("overlays").join(format!("{name}.png"))
+    }
+
+    /// Saves a picture of the run under `frames/` (whole or not at all); its path.
+    pub fn save_frame(&self, name: &str, image: &image::RgbImage) -> anyhow::Result<PathBuf> {
+        let path = self.frame_path(name);
+        save_png(&path, image)?;
+        Ok(path)
     }
 
     /// Records a finished step and rewrites `timings.json`.
@@ -108,8 +138,12 @@ impl Report {
 
 /// Written whole or not at all (temp file + rename).
 fn write_json(path: &Path, value: &impl Serialize) -> anyhow::Result<()> {
-    let tmp = path.with_extension("json.tmp");
-    std::fs::write(&tmp, serde_json::to_vec_pretty(value)?)?;
-    std::fs::rename(&tmp, path)?;
-    Ok(())
+    graspnet::atomic::write(path, &serde_json::to_vec_pretty(value)?)
+}
+
+/// A PNG written whole or not at all.
+pub fn save_png(path: &Path, image: &image::RgbImage) -> anyhow::Result<()> {
+    let mut png = std::io::Cursor::new(Vec::new());
+    image.write_to(&mut png, image::ImageFormat::Png)?;
+    graspnet::atomic::write(path, png.get_ref())
 }

@@ -80,9 +80,7 @@ pub fn record(
         let seen = truth_of(c, &block.id)?;
         let turned = graspnet::symmetry::wrap((seen.image.yaw_deg - there.image.yaw_deg) as f32) as f64;
         let file = format!("scene-{seed}.png");
-        frame
-            .save_png(&out.join(&file))
-            .with_context(|| format!("{}: cannot write", out.join(&file).display()))?;
+        crate::report::save_png(&out.join(&file), &frame.to_image())?;
         scenes.push(Scene {
             seed: Some(seed),
             layout_seed: Some(layout_seed),

@@ -50,10 +50,9 @@ pub fn check_target(ctx: &mut Ctx, args: &Args) -> anyhow::Result<Option<Value>>
         .into_iter()
         .filter_map(|turn| graspnet::outline::compare(&demo.frame, &view, centre, turn, SLACK_DEG))
         .max_by(|a, b| a.iou.total_cmp(&b.iou));
-    let path = ctx.report.frame_path(&format!("check-{object}"));
-    view.to_rgb8()
-        .save(&path)
-        .with_context(|| format!("writing {}", path.display()))?;
+    let path = ctx
+        .report
+        .save_frame(&format!("check-{object}"), &view.to_rgb8())?;
     let Some(l) = best else {
         anyhow::bail!(
             "nothing but table under the camera where the servo aligned on {object} (frame: {}); nothing was grasped",
@@ -113,8 +112,11 @@ pub fn check_holding(ctx: &mut Ctx, args: &Args) -> anyhow::Result<Option<Value>
         s.gripper_width * 1e3
     ));
     if off > COLOUR_MAX {
-        let path = ctx.report.frame_path(&format!("held-{object}"));
-        let _ = view.to_rgb8().save(&path);
+        let name = format!("held-{object}");
+        let path = ctx
+            .report
+            .save_frame(&name, &view.to_rgb8())
+            .unwrap_or_else(|_| ctx.report.frame_path(&name));
         anyhow::bail!(
             "holding something of another colour than {object} ({off:.3} off, at most {COLOUR_MAX}; frame: {})",
             path.display()

@@ -11,7 +11,6 @@ mod wrist;
 
 use crate::ctx::{Ctx, T};
 use crate::value::{Args, Value, record};
-use anyhow::Context;
 use std::time::Duration;
 
 pub use servo::control_twist;
@@ -46,10 +45,7 @@ fn capture(ctx: &mut Ctx, args: &Args) -> anyhow::Result<Option<Value>> {
     ctx.cell.skip_frames();
     ctx.halt();
     let frame = ctx.cell.next_frame(T)?;
-    let path = ctx.report.frame_path(args.str("name"));
-    frame
-        .save_png(&path)
-        .with_context(|| format!("writing {}", path.display()))?;
+    let path = ctx.report.save_frame(args.str("name"), &frame.to_image())?;
     Ok(Some(record([("path", Value::Str(path.display().to_string()))])))
 }
 

@@ -109,7 +109,8 @@ pub fn record_demo(ctx: &mut Ctx, args: &Args) -> anyhow::Result<Option<Value>> 
     };
     let dir = ctx.demo_dir(object);
     graspnet::demo::save(&dir, &record, &frame.to_image())?;
-    frame.save_png(&ctx.report.frame_path(&format!("demo-{object}")))?;
+    ctx.report
+        .save_frame(&format!("demo-{object}"), &frame.to_image())?;
     load_demo_at(ctx, object)
 }
 
