@@ -8,7 +8,7 @@ use cell_protocol::{Endpoints, ObjectTruth};
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitStatus, Stdio};
-use std::sync::mpsc;
+use std::sync::{Arc, Mutex, mpsc};
 use std::time::Duration;
 
 pub const T: Duration = Duration::from_secs(30);
@@ -38,46 +38,85 @@ pub fn bin(name: &str) -> PathBuf {
     path
 }
 
+/// A free TCP port on 127.0.0.1 (the OS's choice; bound a moment later by the caller).
+pub fn free_port() -> u16 {
+    std::net::TcpListener::bind("127.0.0.1:0")
+        .and_then(|l| l.local_addr())
+        .expect("a free port")
+        .port()
+}
+
+/// Starts `cmd` with stdout piped, waits for the line starting with `ready`, and returns the
+/// child and everything it writes to stderr (kept, and echoed to the test's stderr).
+fn start_until_ready(mut cmd: Command, ready: &'static str) -> (Child, Arc<Mutex<String>>) {
+    let mut child = cmd
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap_or_else(|e| panic!("{cmd:?} does not start: {e}"));
+    let out = child.stdout.take().expect("piped");
+    let err = child.stderr.take().expect("piped");
+    let log = Arc::new(Mutex::new(String::new()));
+    let kept = log.clone();
+    std::thread::spawn(move || {
+        for line in BufReader::new(err).lines().map_while(Result::ok) {
+            eprintln!("{line}");
+            let mut log = kept.lock().unwrap_or_else(|e| e.into_inner());
+            log.push_str(&line);
+            log.push('\n');
+        }
+    });
+    let (tx, rx) = mpsc::channel();
+    std::thread::spawn(move || {
+        for line in BufReader::new(out).lines().map_while(Result::ok) {
+            if line.starts_with(ready) {
+                let _ = tx.send(());
+            }
+        }
+    });
+    rx.recv_timeout(Duration::from_secs(60))
+        .unwrap_or_else(|_| panic!("{cmd:?} did not say `{ready}`"));
+    (child, log)
+}
+
 /// A running panda-sim on a free port; killed when dropped.
 pub struct Sim {
     child: Child,
     pub endpoint: String,
+    pub port: u16,
     pub cell: CellConfig,
+    log: Arc<Mutex<String>>,
 }
 
 impl Sim {
     pub fn start(clock: &str) -> Self {
-        let port = std::net::TcpListener::bind("127.0.0.1:0")
-            .and_then(|l| l.local_addr())
-            .expect("a free port")
-            .port();
+        Self::start_at(clock, free_port(), &[])
+    }
+
+    /// A panda-sim listening on `port` (a restart takes the port of the one before), with
+    /// more arguments (`--mode client --connect <router>`: through a router).
+    pub fn start_at(clock: &str, port: u16, extra: &[&str]) -> Self {
         let endpoint = format!("tcp/127.0.0.1:{port}");
-        let mut child = Command::new(bin("panda-sim"))
-            .arg("--cell")
+        let mut cmd = Command::new(bin("panda-sim"));
+        cmd.arg("--cell")
             .arg(cell_path())
             .args(["--clock", clock, "--listen", &endpoint])
             // A loaded test machine must not make lockstep time out and skip a command.
             .args(["--lockstep-timeout-ms", "20000"])
-            .stdout(Stdio::piped())
-            .stderr(Stdio::inherit())
-            .spawn()
-            .expect("panda-sim starts");
-        let out = child.stdout.take().expect("piped");
-        let (tx, rx) = mpsc::channel();
-        std::thread::spawn(move || {
-            for line in BufReader::new(out).lines().map_while(Result::ok) {
-                if line.starts_with("panda-sim: ready") {
-                    let _ = tx.send(());
-                }
-            }
-        });
-        rx.recv_timeout(Duration::from_secs(60))
-            .expect("panda-sim says it is ready");
+            .args(extra);
+        let (child, log) = start_until_ready(cmd, "panda-sim: ready");
         Self {
             child,
             endpoint,
+            port,
             cell: cell(),
+            log,
         }
+    }
+
+    /// Everything the simulator logged so far (its events among them).
+    pub fn log(&self) -> String {
+        self.log.lock().unwrap_or_else(|e| e.into_inner()).clone()
     }
 
     pub fn client(&self) -> Cell {
@@ -111,6 +150,34 @@ impl Sim {
 }
 
 impl Drop for Sim {
+    fn drop(&mut self) {
+        self.kill();
+    }
+}
+
+/// A zenoh router as its own process (`cellctl router`) on a port; killed when dropped.
+pub struct Router {
+    child: Child,
+    pub endpoint: String,
+}
+
+impl Router {
+    pub fn start_at(port: u16) -> Self {
+        let endpoint = format!("tcp/127.0.0.1:{port}");
+        let mut cmd = Command::new(bin("cellctl"));
+        cmd.args(["router", "--listen", &endpoint]);
+        let (child, _) = start_until_ready(cmd, "cellctl router: ready");
+        Self { child, endpoint }
+    }
+
+    /// Kills the router at once (SIGKILL), as a crash or a power cut would.
+    pub fn kill(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+impl Drop for Router {
     fn drop(&mut self) {
         self.kill();
     }
