@@ -1,5 +1,6 @@
-//! What the host does when things go wrong: the cell dies in the middle of a pick; a program
-//! is invalid. Real processes, judged by what the cell saw and by the host's exit and log.
+//! What the host does when things go wrong: the camera stops, a plugin fails, Ctrl-C, a program
+//! is invalid (the cell, the router or the host dying: faults.rs). Real processes, judged by
+//! what the cell saw and by the host's exit and log.
 
 use cell_protocol::{ArmMode, ClockRequest};
 use e2e::{Sim, Workspace, cellhost_run, root, run, watch};
@@ -14,38 +15,6 @@ fn taught_pick(sim: &Sim, ws: &Workspace) -> PathBuf {
         "pick",
         "  - {call: sim_shuffle, with: {object: green_triangle, seed: 3}}\n  - {call: pick, with: {object: green_triangle, plugin: template-match, timeout_s: 120}}\n",
     )
-}
-
-#[test]
-fn the_host_stops_with_a_clear_error_when_the_cell_dies_mid_pick() {
-    let mut sim = Sim::start("lockstep");
-    let ws = Workspace::new();
-    let pick = taught_pick(&sim, &ws);
-    let cmd = cellhost_run(&pick, &sim, &[]);
-    let mut killed = None;
-    let done = watch(cmd, |line| {
-        if killed.is_none() && line.contains("ready in") {
-            // Let the loop run a little, then the cell dies as in a crash.
-            std::thread::sleep(Duration::from_millis(500));
-            sim.kill();
-            killed = Some(Instant::now());
-        }
-    });
-    let gone = killed.expect("the servo phase started").elapsed();
-    eprintln!("the host ended {gone:?} after the cell died");
-    assert_eq!(done.status.code(), Some(3), "{}", done.log);
-    assert!(
-        done.log.contains("the cell vanished") && done.log.contains("the arm was stopped"),
-        "no clear error:\n{}",
-        done.log
-    );
-    // The host noticed within a slice of its waits; the rest is writing the report and exit.
-    assert!(gone < Duration::from_secs(2), "the host took {gone:?} to stop");
-    let outcome = std::fs::read_to_string(ws.last_report().join("outcome.json")).unwrap();
-    assert!(
-        outcome.contains("\"ok\": false") && outcome.contains("vanished"),
-        "{outcome}"
-    );
 }
 
 #[test]
