@@ -32,17 +32,37 @@ fn register_font() -> anyhow::Result<()> {
 
 /// One line per series: (label, [(iteration, accuracy)]).
 pub fn curves(path: &Path, title: &str, series: &[(String, Vec<(usize, f64)>)]) -> anyhow::Result<()> {
-    register_font()?;
-    let max_it = series
-        .iter()
-        .flat_map(|(_, s)| s.iter().map(|p| p.0))
-        .max()
-        .unwrap_or(1) as f64;
     let min_acc = series
         .iter()
         .flat_map(|(_, s)| s.iter().map(|p| p.1))
         .fold(1.0, f64::min)
         .min(0.5);
+    let series: Vec<(String, Vec<(f64, f64)>)> = series
+        .iter()
+        .map(|(l, s)| (l.clone(), s.iter().map(|&(i, a)| (i as f64, a)).collect()))
+        .collect();
+    lines(
+        path,
+        title,
+        ("iteration", "validation accuracy"),
+        min_acc..1.0,
+        &series,
+    )
+}
+
+/// One line per series: (label, [(x, y)]), y on `y_range`, x from 0 to the largest x.
+pub fn lines(
+    path: &Path,
+    title: &str,
+    (x_desc, y_desc): (&str, &str),
+    y_range: std::ops::Range<f64>,
+    series: &[(String, Vec<(f64, f64)>)],
+) -> anyhow::Result<()> {
+    register_font()?;
+    let max_x = series
+        .iter()
+        .flat_map(|(_, s)| s.iter().map(|p| p.0))
+        .fold(1.0, f64::max);
     let (w, h) = (800u32, 500u32);
     let mut buffer = vec![255u8; (w * h * 3) as usize];
     {
@@ -53,11 +73,11 @@ pub fn curves(path: &Path, title: &str, series: &[(String, Vec<(usize, f64)>)]) 
             .margin(16)
             .x_label_area_size(40)
             .y_label_area_size(56)
-            .build_cartesian_2d(0.0..max_it, min_acc..1.0)?;
+            .build_cartesian_2d(0.0..max_x, y_range)?;
         chart
             .configure_mesh()
-            .x_desc("iteration")
-            .y_desc("validation accuracy")
+            .x_desc(x_desc)
+            .y_desc(y_desc)
             .label_style(("sans-serif", 15))
             .draw()?;
         let colours = [
@@ -69,10 +89,7 @@ pub fn curves(path: &Path, title: &str, series: &[(String, Vec<(usize, f64)>)]) 
         for (k, (label, points)) in series.iter().enumerate() {
             let c = colours[k % colours.len()];
             chart
-                .draw_series(LineSeries::new(
-                    points.iter().map(|&(i, a)| (i as f64, a)),
-                    c.stroke_width(2),
-                ))?
+                .draw_series(LineSeries::new(points.iter().copied(), c.stroke_width(2)))?
                 .label(label.as_str())
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
         }

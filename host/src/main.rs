@@ -45,6 +45,10 @@ enum Command {
         /// cell.yaml's `zenoh.mode` says; --connect names the router.
         #[arg(long)]
         via_router: bool,
+        /// Keep at most this many report folders in the workspace, this run's included: the
+        /// oldest go first (default: all).
+        #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+        keep_reports: Option<u64>,
         /// Use this workspace (demos/, models/, reports/) instead of the program's.
         #[arg(long)]
         workspace: Option<PathBuf>,
@@ -191,6 +195,7 @@ fn main() -> ExitCode {
             skills,
             connect,
             via_router,
+            keep_reports,
             workspace,
             plugins,
             train_iterations,
@@ -201,6 +206,7 @@ fn main() -> ExitCode {
                 skills: skills_or_default(skills),
                 connect,
                 via_router,
+                keep_reports: keep_reports.map(|k| k as usize),
                 workspace,
                 options: cellhost::ctx::RunOptions {
                     plugins_dir: plugins.unwrap_or_else(default_plugins),

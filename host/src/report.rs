@@ -15,9 +15,15 @@ use std::time::{Instant, SystemTime};
 /// What `outcome.json` says until the run ends.
 pub const UNFINISHED: &str = "unfinished: the host ended before writing how the run ended (killed, or the machine stopped); the log says how far it got";
 
+/// A run keeps the overlays of its last this many servo phases (a program of hundreds of
+/// picks would otherwise add ~0.4 MB a pick); their `servo-*.json` records are all kept.
+pub const OVERLAYS_KEPT: usize = 20;
+
 pub struct Report {
     pub dir: PathBuf,
     log: Mutex<File>,
+    /// Servo phases so far, and the overlay name prefixes of the ones whose pictures are kept.
+    servos: Mutex<(usize, std::collections::VecDeque<String>)>,
     start: Instant,
     timings: Mutex<Vec<Timing>>,
 }
@@ -42,6 +48,28 @@ pub struct Outcome<'a> {
 }
 
 impl Report {
+    /// The oldest report folders of `<workspace>/reports` go until `keep` are left (before a
+    /// new one is made: a cell run from a cron job or a PLC fills no disk). Their names start
+    /// with the UTC time, so the oldest sort first.
+    pub fn rotate(workspace: &Path, keep: usize) -> anyhow::Result<Vec<PathBuf>> {
+        let reports = workspace.join("reports");
+        let Ok(entries) = std::fs::read_dir(&reports) else {
+            return Ok(vec![]);
+        };
+        let mut dirs: Vec<PathBuf> = entries
+            .flatten()
+            .map(|e| e.path())
+            .filter(|p| p.is_dir())
+            .collect();
+        dirs.sort();
+        let old = dirs.len().saturating_sub(keep);
+        let gone: Vec<PathBuf> = dirs.into_iter().take(old).collect();
+        for d in &gone {
+            std::fs::remove_dir_all(d).with_context(|| format!("{}: cannot remove", d.display()))?;
+        }
+        Ok(gone)
+    }
+
     /// A new folder `<workspace>/reports/<UTC time>-<program>/` with a copy of the program.
     pub fn create(workspace: &Path, program_name: &str, program_file: &Path) -> anyhow::Result<Self> {
         let stamp = humantime::format_rfc3339_seconds(SystemTime::now())
@@ -70,6 +98,7 @@ impl Report {
         let report = Self {
             dir,
             log: Mutex::new(log),
+            servos: Mutex::new((0, Default::default())),
             start: Instant::now(),
             timings: Mutex::new(vec![]),
         };
@@ -105,6 +134,31 @@ impl Report {
 
     pub fn overlay_path(&self, name: &str) -> PathBuf {
         self.dir.join("overlays").join(format!("{name}.png"))
+    }
+
+    /// The number of this run's next servo phase (1, 2, ...).
+    pub fn next_servo(&self) -> usize {
+        let mut s = self.servos.lock().unwrap_or_else(|e| e.into_inner());
+        s.0 += 1;
+        s.0
+    }
+
+    /// The overlays named `<servo>-*` are in; the oldest servo phase's go once more than
+    /// [`OVERLAYS_KEPT`] phases have pictures.
+    pub fn cap_overlays(&self, servo: &str) {
+        let mut s = self.servos.lock().unwrap_or_else(|e| e.into_inner());
+        s.1.push_back(format!("{servo}-"));
+        while s.1.len() > OVERLAYS_KEPT {
+            let Some(old) = s.1.pop_front() else { break };
+            let Ok(entries) = std::fs::read_dir(self.dir.join("overlays")) else {
+                return;
+            };
+            for e in entries.flatten() {
+                if e.file_name().to_string_lossy().starts_with(&old) {
+                    let _ = std::fs::remove_file(e.path());
+                }
+            }
+        }
     }
 
     /// Saves a picture of the run under `frames/` (whole or not at all); its path.
@@ -146,4 +200,68 @@ pub fn save_png(path: &Path, image: &image::RgbImage) -> anyhow::Result<()> {
     let mut png = std::io::Cursor::new(Vec::new());
     image.write_to(&mut png, image::ImageFormat::Png)?;
     graspnet::atomic::write(path, png.get_ref())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn report(ws: &Path) -> Report {
+        let program = ws.join("p.yaml");
+        std::fs::write(&program, "program: p\n").unwrap();
+        Report::create(ws, "p", &program).unwrap()
+    }
+
+    #[test]
+    fn a_run_keeps_the_overlays_of_its_last_servo_phases_only() {
+        let ws = tempfile::tempdir().unwrap();
+        let r = report(ws.path());
+        let extra = 5;
+        for _ in 0..OVERLAYS_KEPT + extra {
+            let servo = format!("red_cube-{}", r.next_servo());
+            for phase in ["step0001-searching", "step0009-aligned"] {
+                std::fs::write(r.overlay_path(&format!("{servo}-{phase}")), b"png").unwrap();
+            }
+            r.cap_overlays(&servo);
+        }
+        let mut left: Vec<String> = std::fs::read_dir(r.dir.join("overlays"))
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().to_string())
+            .collect();
+        left.sort();
+        assert_eq!(left.len(), 2 * OVERLAYS_KEPT, "{left:?}");
+        for n in 1..=extra {
+            assert!(
+                !left.iter().any(|f| f.starts_with(&format!("red_cube-{n}-"))),
+                "{left:?}"
+            );
+        }
+        assert!(
+            left.iter()
+                .any(|f| f.starts_with(&format!("red_cube-{}-", extra + 1)))
+        );
+    }
+
+    #[test]
+    fn rotation_removes_the_oldest_report_folders() {
+        let ws = tempfile::tempdir().unwrap();
+        let reports = ws.path().join("reports");
+        for t in [
+            "2026-12-20T100000Z-a",
+            "2026-12-21T100000Z-b",
+            "2026-12-22T100000Z-c",
+        ] {
+            std::fs::create_dir_all(reports.join(t).join("frames")).unwrap();
+        }
+        let gone = Report::rotate(ws.path(), 2).unwrap();
+        assert_eq!(gone, vec![reports.join("2026-12-20T100000Z-a")]);
+        assert!(!gone[0].exists() && reports.join("2026-12-21T100000Z-b").exists());
+        // A new run's folder says it is unfinished until it ends.
+        let r = report(ws.path());
+        let outcome = std::fs::read_to_string(r.dir.join("outcome.json")).unwrap();
+        assert!(
+            outcome.contains("\"finished\": false") && outcome.contains(UNFINISHED),
+            "{outcome}"
+        );
+    }
 }

@@ -21,6 +21,8 @@ pub struct RunArgs {
     pub connect: Vec<String>,
     /// Reach the cell through a router (client mode), whatever cell.yaml says.
     pub via_router: bool,
+    /// Keep at most this many report folders, this run's included (None: all).
+    pub keep_reports: Option<usize>,
     pub workspace: Option<PathBuf>,
     pub options: RunOptions,
 }
@@ -120,6 +122,15 @@ pub fn run(args: RunArgs) -> anyhow::Result<Ended> {
             .clone()
             .unwrap_or_else(|| base.join(skill_lang::load::workspace_of(program))),
     );
+    if let Some(keep) = args.keep_reports {
+        let gone = Report::rotate(&workspace, keep.saturating_sub(1))?;
+        if !gone.is_empty() {
+            eprintln!(
+                "reports: removed the {} oldest (--keep-reports {keep})",
+                gone.len()
+            );
+        }
+    }
     let report = Report::create(&workspace, program.name.as_str(), &args.program)
         .context("the run's report folder cannot be written; nothing was sent to the cell")?;
     eprintln!("report: {}", report.dir.display());

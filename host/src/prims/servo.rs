@@ -240,7 +240,8 @@ pub fn servo(ctx: &mut Ctx, args: &Args) -> anyhow::Result<Option<Value>> {
         &mut phases,
     );
     ctx.halt();
-    overlays(ctx, &mut hot, phases);
+    let n = ctx.report.next_servo();
+    overlays(ctx, &mut hot, phases, &format!("{object}-{n}"));
     if let Some(ms) = patience {
         let _ = self::patience(ctx, ms);
     }
@@ -248,7 +249,6 @@ pub fn servo(ctx: &mut Ctx, args: &Args) -> anyhow::Result<Option<Value>> {
         Ok(_) => "aligned".into(),
         Err(e) => format!("{e:#}"),
     };
-    let n = std::fs::read_dir(&ctx.report.dir).map_or(0, |d| d.count());
     ctx.report.json(&format!("servo-{object}-{n}.json"), &summary);
     ctx.report.log(format!(
         "  servo: {} steps in {:.2} s ({:.1} Hz; step median {:.1} ms, first {:.0} ms, {} longer than a frame); {} camera frames not used, {} of them after steps shorter than half a frame",
@@ -517,7 +517,7 @@ struct Phase {
 /// it was heading. The maps are taken here (the plugin lives on this thread), the pictures
 /// drawn on other threads (drawing and PNG encoding are slow), all joined before the servo
 /// step ends so that none is lost. A picture that cannot be made is logged, not fatal.
-fn overlays(ctx: &Ctx, hot: &mut HotPlugin, phases: Vec<Phase>) {
+fn overlays(ctx: &Ctx, hot: &mut HotPlugin, phases: Vec<Phase>, servo: &str) {
     let mut drawings = vec![];
     for Phase {
         step,
@@ -539,7 +539,7 @@ fn overlays(ctx: &Ctx, hot: &mut HotPlugin, phases: Vec<Phase>) {
             u: (w - 1.0) / 2.0 + action.du,
             v: (h - 1.0) / 2.0 + action.dv,
         };
-        let path = ctx.report.overlay_path(&format!("step{step:04}-{name}"));
+        let path = ctx.report.overlay_path(&format!("{servo}-step{step:04}-{name}"));
         let caption = format!("step {step} {name}, turn {:+.0} deg", action.yaw_deg);
         let image = frame.to_image();
         drawings.push(std::thread::spawn(move || {
@@ -560,4 +560,5 @@ fn overlays(ctx: &Ctx, hot: &mut HotPlugin, phases: Vec<Phase>) {
             Err(_) => ctx.report.log("  (an overlay picture failed to draw)"),
         }
     }
+    ctx.report.cap_overlays(servo);
 }
