@@ -2,6 +2,8 @@
 //! binaries `cargo xtask test` builds), talking zenoh on free 127.0.0.1 ports, and programs
 //! written into a temporary workspace.
 
+pub mod soak;
+
 use cell_client::Cell;
 use cell_config::{CellConfig, ZenohMode};
 use cell_protocol::{Endpoints, ObjectTruth};
@@ -25,10 +27,13 @@ pub fn cell() -> CellConfig {
     CellConfig::load(cell_path()).expect("the panda-blocks cell.yaml loads")
 }
 
-/// A binary of the workspace, built next to this test (target/debug/).
+/// A binary of the workspace, built next to this test (target/debug/) or this binary.
 pub fn bin(name: &str) -> PathBuf {
     let exe = std::env::current_exe().expect("the test's path");
-    let dir = exe.parent().and_then(Path::parent).expect("target/debug/deps/..");
+    let mut dir = exe.parent().expect("target/debug/...");
+    if dir.ends_with("deps") {
+        dir = dir.parent().expect("target/debug/deps/..");
+    }
     let path = dir.join(name);
     assert!(
         path.exists(),
@@ -112,6 +117,10 @@ impl Sim {
             cell: cell(),
             log,
         }
+    }
+
+    pub fn pid(&self) -> u32 {
+        self.child.id()
     }
 
     /// Everything the simulator logged so far (its events among them).

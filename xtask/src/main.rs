@@ -49,6 +49,16 @@ enum Command {
     /// the record in docs/evaluation/<name>.jsonl and the tables in docs/evaluation.md
     /// (`--quick`: a smoke test, docs untouched).
     Eval(eval::Options),
+    /// Hundreds of picks in a row on the simulated cell (lockstep, the last tenth realtime),
+    /// with the memory, threads, open files and report disk of host and simulator after
+    /// each: runs/soak/<picks>/ (soak.jsonl, summary.json, memory.png, handles.png).
+    Soak {
+        #[arg(long, default_value_t = 500)]
+        picks: usize,
+        /// vision-grasp (trained first) or template-match.
+        #[arg(long, default_value = "vision-grasp")]
+        plugin: String,
+    },
     /// Run benchmarks (default: all), print their figures and write each into its section of
     /// docs/benchmarks.md with the date and the machine.
     Bench {
@@ -84,6 +94,17 @@ fn main() -> anyhow::Result<()> {
         Command::Eval(o) => {
             setup::run(&root)?;
             eval::run(&root, &o)
+        }
+        Command::Soak { picks, plugin } => {
+            setup::run(&root)?;
+            util::build_suite()?;
+            let out = root.join("runs/soak").join(picks.to_string());
+            let _ = std::fs::remove_dir_all(&out);
+            util::sh(
+                std::process::Command::new(root.join("target/debug/soak"))
+                    .args(["--picks", &picks.to_string(), "--plugin", &plugin, "--out"])
+                    .arg(&out),
+            )
         }
         Command::Bench {
             which,

@@ -1,0 +1,194 @@
+//! What the soak (src/bin/soak.rs) records per pick, and what it makes of them: the summary
+//! its ceilings are judged on, and the pictures.
+
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// The picks before this many are the warm-up: growth is measured from the state after them.
+pub const WARM_UP: usize = 20;
+
+/// One process, as /proc says.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
+pub struct Usage {
+    pub pid: u32,
+    pub rss_mb: f64,
+    pub threads: u64,
+    pub fds: u64,
+    pub sockets: u64,
+}
+
+impl Usage {
+    pub fn of(pid: u32) -> std::io::Result<Self> {
+        let proc = std::path::PathBuf::from(format!("/proc/{pid}"));
+        let status = std::fs::read_to_string(proc.join("status"))?;
+        let field = |name: &str| -> u64 {
+            status
+                .lines()
+                .find_map(|l| l.strip_prefix(name))
+                .and_then(|v| v.split_whitespace().next()?.parse().ok())
+                .unwrap_or(0)
+        };
+        let (mut fds, mut sockets) = (0, 0);
+        for fd in std::fs::read_dir(proc.join("fd"))? {
+            fds += 1;
+            let link = std::fs::read_link(fd?.path()).unwrap_or_default();
+            sockets += link.to_string_lossy().starts_with("socket:") as u64;
+        }
+        Ok(Self {
+            pid,
+            rss_mb: field("VmRSS:") as f64 / 1024.0,
+            threads: field("Threads:"),
+            fds,
+            sockets,
+        })
+    }
+}
+
+#[derive(Debug, Serialize, Deserialize)]
+pub struct Pick {
+    pub pick: usize,
+    pub clock: String,
+    /// held, failed (a clean, reported stop), or lost (the host ended without saying why).
+    pub outcome: String,
+    pub error: Option<String>,
+    pub wall_s: f64,
+    /// The host process that ran the pick, sampled at its end.
+    pub host: Option<Usage>,
+    pub sim: Usage,
+    pub reports_mb: f64,
+}
+
+/// How a quantity moved after the warm-up: its value then, the largest after, the last.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
+pub struct Growth {
+    pub after_warm_up: f64,
+    pub max: f64,
+    pub last: f64,
+}
+
+impl Growth {
+    /// None with no pick after the warm-up.
+    fn of(values: &[f64], warm_up: usize) -> Option<Self> {
+        let base = *values.get(warm_up.checked_sub(1)?)?;
+        let after = &values[warm_up..];
+        (!after.is_empty()).then(|| Self {
+            after_warm_up: base,
+            max: after.iter().copied().fold(base, f64::max),
+            last: *after.last().unwrap_or(&base),
+        })
+    }
+
+    /// The largest value after the warm-up over the value after it, less one.
+    pub fn ratio(&self) -> f64 {
+        self.max / self.after_warm_up - 1.0
+    }
+
+    pub fn increase(&self) -> f64 {
+        self.max - self.after_warm_up
+    }
+}
+
+#[derive(Debug, Serialize, Deserialize)]
+pub struct Summary {
+    pub picks: usize,
+    pub held: usize,
+    pub failed: usize,
+    pub lost: usize,
+    pub wall_s: f64,
+    pub median_pick_s: f64,
+    /// The picks growth is measured after (WARM_UP, or half the picks of a short soak).
+    pub warm_up: usize,
+    /// Over the longest-lived host process's picks.
+    pub host_rss_mb: Option<Growth>,
+    pub host_threads: Option<Growth>,
+    pub host_fds: Option<Growth>,
+    pub sim_rss_mb: Option<Growth>,
+    pub sim_threads: Option<Growth>,
+    pub sim_fds: Option<Growth>,
+    pub sim_sockets: Option<Growth>,
+    pub reports_mb_per_pick: f64,
+}
+
+pub fn summary(picks: &[Pick], wall_s: f64) -> Summary {
+    let count = |o: &str| picks.iter().filter(|p| p.outcome == o).count();
+    let mut times: Vec<f64> = picks.iter().map(|p| p.wall_s).collect();
+    times.sort_by(f64::total_cmp);
+    // The host process that ran the most picks: growth is measured within one process.
+    let mut pids: Vec<u32> = picks.iter().filter_map(|p| p.host.map(|h| h.pid)).collect();
+    pids.sort();
+    let longest = pids
+        .chunk_by(|a, b| a == b)
+        .max_by_key(|run| run.len())
+        .map(|run| run[0]);
+    let host: Vec<Usage> = picks
+        .iter()
+        .filter_map(|p| p.host)
+        .filter(|h| Some(h.pid) == longest)
+        .collect();
+    let host_warm = WARM_UP.min(host.len() / 2);
+    let warm_up = WARM_UP.min(picks.len() / 2);
+    let of_host = |f: fn(&Usage) -> f64| Growth::of(&host.iter().map(f).collect::<Vec<_>>(), host_warm);
+    let of_sim =
+        |f: fn(&Usage) -> f64| Growth::of(&picks.iter().map(|p| f(&p.sim)).collect::<Vec<_>>(), warm_up);
+    let reports = |p: Option<&Pick>| p.map_or(0.0, |p| p.reports_mb);
+    Summary {
+        picks: picks.len(),
+        held: count("held"),
+        failed: count("failed"),
+        lost: count("lost"),
+        wall_s,
+        median_pick_s: times.get(times.len() / 2).copied().unwrap_or(0.0),
+        warm_up,
+        host_rss_mb: of_host(|u| u.rss_mb),
+        host_threads: of_host(|u| u.threads as f64),
+        host_fds: of_host(|u| u.fds as f64),
+        sim_rss_mb: of_sim(|u| u.rss_mb),
+        sim_threads: of_sim(|u| u.threads as f64),
+        sim_fds: of_sim(|u| u.fds as f64),
+        sim_sockets: of_sim(|u| u.sockets as f64),
+        reports_mb_per_pick: (reports(picks.last()) - reports(picks.first()))
+            / picks.len().max(2).saturating_sub(1) as f64,
+    }
+}
+
+/// memory.png (resident memory of host and simulator over the picks) and handles.png
+/// (threads and open files).
+pub fn plots(picks: &[Pick], dir: &Path) -> anyhow::Result<()> {
+    let series = |name: &str, f: &dyn Fn(&Pick) -> Option<f64>| {
+        let points = picks
+            .iter()
+            .filter_map(|p| Some(((p.pick + 1) as f64, f(p)?)))
+            .collect();
+        (name.to_string(), points)
+    };
+    let memory = [
+        series("host", &|p| p.host.map(|h| h.rss_mb)),
+        series("simulator", &|p| Some(p.sim.rss_mb)),
+    ];
+    let top = |s: &[(String, Vec<(f64, f64)>)]| {
+        s.iter()
+            .flat_map(|(_, v)| v.iter().map(|p| p.1))
+            .fold(1.0, f64::max)
+            * 1.15
+    };
+    graspnet::plot::lines(
+        &dir.join("memory.png"),
+        "resident memory over the soak",
+        ("pick", "MB"),
+        0.0..top(&memory),
+        &memory,
+    )?;
+    let handles = [
+        series("host threads", &|p| p.host.map(|h| h.threads as f64)),
+        series("host open files", &|p| p.host.map(|h| h.fds as f64)),
+        series("simulator threads", &|p| Some(p.sim.threads as f64)),
+        series("simulator open files", &|p| Some(p.sim.fds as f64)),
+    ];
+    graspnet::plot::lines(
+        &dir.join("handles.png"),
+        "threads and open files over the soak",
+        ("pick", "count"),
+        0.0..top(&handles),
+        &handles,
+    )
+}
