@@ -171,12 +171,17 @@ fn main() -> anyhow::Result<()> {
     std::fs::create_dir_all(&ws)?;
     let sim = Sim::start("lockstep");
     let o = args.object.clone();
-    set_up(
-        &ws,
-        &sim,
-        "teach",
-        &format!("  - {{call: teach, with: {{object: {o}, by: sim_operator}}}}\n"),
-    )?;
+    // The network learns the object against the others (the multi recipe): every block is
+    // taught for it, as the demo does; the classical plugin needs its own demonstration only.
+    let taught: Vec<String> = match args.plugin.as_str() {
+        "vision-grasp" => sim.cell.blocks.iter().map(|b| b.name.clone()).collect(),
+        _ => vec![o.clone()],
+    };
+    let teach: String = taught
+        .iter()
+        .map(|b| format!("  - {{call: teach, with: {{object: {b}, by: sim_operator}}}}\n"))
+        .collect();
+    set_up(&ws, &sim, "teach", &teach)?;
     if args.plugin == "vision-grasp" {
         set_up(
             &ws,
