@@ -1,5 +1,6 @@
 //! A client in another language: the Python eclipse-zenoh package (from the setup venv)
-//! receives a frame, decodes it, sends twists and sees the robot state change.
+//! receives a frame, decodes it, sends twists and sees the robot state change, then checks
+//! each behaviour docs/cell-protocol.md promises (deadman, refusals, render defaults).
 
 mod common;
 
@@ -46,6 +47,32 @@ fn python_zenoh_client_reads_frames_and_drives_the_arm() {
         "above the cell's limit 0.25 m/s",
     );
     refusal("force_over_the_limit", "bad_request", "force 500");
+    refusal("render_zero_width", "bad_request", "");
+    // The deadman, in the cell's time: its event, then the arm at rest within the 100 ms the
+    // document gives.
+    assert_eq!(report["deadman"]["code"], "timeout", "{}", report["deadman"]);
+    let stopping = report["stopping_ms"].as_f64().expect("the arm came to rest");
+    assert!(stopping <= 100.0, "at rest {stopping} ms after the deadman fired");
+    assert_eq!(report["mode"], "idle");
+    for (name, code) in [
+        ("unknown_field", "bad_request"),
+        ("missing_field", "bad_request"),
+        ("other_version", "unknown_version"),
+        ("ten_times_the_limit", "bad_request"),
+        ("not_json", "bad_request"),
+    ] {
+        let e = &report["twist_refusals"][name];
+        assert_eq!(e["code"], code, "{name}: {e}");
+        assert!(
+            e["message"].as_str().unwrap().contains("arm stopping"),
+            "{name}: {e}"
+        );
+    }
+    assert_eq!(
+        report["render_size"],
+        serde_json::json!([640, 480]),
+        "sim/render's default size"
+    );
     let width = report["closed_width_m"].as_f64().unwrap();
     assert!((0.0..0.002).contains(&width), "closed on nothing: {width} m");
 }
