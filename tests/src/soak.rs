@@ -98,8 +98,11 @@ pub struct Summary {
     pub median_pick_s: f64,
     /// The picks growth is measured after (WARM_UP, or half the picks of a short soak).
     pub warm_up: usize,
-    /// Over the longest-lived host process's picks.
+    /// Over the picks of the host process whose memory grew most.
     pub host_rss_mb: Option<Growth>,
+    /// That process's picks, and how many host processes ran the soak.
+    pub host_picks: usize,
+    pub host_processes: usize,
     pub host_threads: Option<Growth>,
     pub host_fds: Option<Growth>,
     pub sim_rss_mb: Option<Growth>,
@@ -113,18 +116,27 @@ pub fn summary(picks: &[Pick], wall_s: f64) -> Summary {
     let count = |o: &str| picks.iter().filter(|p| p.outcome == o).count();
     let mut times: Vec<f64> = picks.iter().map(|p| p.wall_s).collect();
     times.sort_by(f64::total_cmp);
-    // The host process that ran the most picks: growth is measured within one process.
-    let mut pids: Vec<u32> = picks.iter().filter_map(|p| p.host.map(|h| h.pid)).collect();
-    pids.sort();
-    let longest = pids
-        .chunk_by(|a, b| a == b)
-        .max_by_key(|run| run.len())
-        .map(|run| run[0]);
-    let host: Vec<Usage> = picks
+    // Growth is measured within one host process (a failed pick ends one, the realtime part
+    // starts one): the summary keeps the process whose memory grew most.
+    let mut runs: Vec<Vec<Usage>> = vec![];
+    for h in picks.iter().filter_map(|p| p.host) {
+        match runs.last_mut() {
+            Some(run) if run[0].pid == h.pid => run.push(h),
+            _ => runs.push(vec![h]),
+        }
+    }
+    let grown = |run: &Vec<Usage>| {
+        Growth::of(
+            &run.iter().map(|u| u.rss_mb).collect::<Vec<_>>(),
+            WARM_UP.min(run.len() / 2),
+        )
+        .map_or(f64::MIN, |g| g.ratio())
+    };
+    let host = runs
         .iter()
-        .filter_map(|p| p.host)
-        .filter(|h| Some(h.pid) == longest)
-        .collect();
+        .max_by(|a, b| grown(a).total_cmp(&grown(b)))
+        .cloned()
+        .unwrap_or_default();
     let host_warm = WARM_UP.min(host.len() / 2);
     let warm_up = WARM_UP.min(picks.len() / 2);
     let of_host = |f: fn(&Usage) -> f64| Growth::of(&host.iter().map(f).collect::<Vec<_>>(), host_warm);
@@ -140,6 +152,8 @@ pub fn summary(picks: &[Pick], wall_s: f64) -> Summary {
         median_pick_s: times.get(times.len() / 2).copied().unwrap_or(0.0),
         warm_up,
         host_rss_mb: of_host(|u| u.rss_mb),
+        host_picks: host.len(),
+        host_processes: runs.len(),
         host_threads: of_host(|u| u.threads as f64),
         host_fds: of_host(|u| u.fds as f64),
         sim_rss_mb: of_sim(|u| u.rss_mb),

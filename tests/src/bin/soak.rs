@@ -35,6 +35,9 @@ struct Args {
     seed: u64,
     #[arg(long)]
     out: PathBuf,
+    /// Only recompute summary.json and the pictures from the record (`<out>/soak.jsonl`).
+    #[arg(long)]
+    summarize: bool,
 }
 
 fn disk_bytes(dir: &Path) -> u64 {
@@ -164,8 +167,23 @@ impl Soak {
     }
 }
 
+/// summary.json and the pictures, from the picks.
+fn conclude(picks: &[Pick], out: &Path, wall_s: f64) -> anyhow::Result<()> {
+    let summary = e2e::soak::summary(picks, wall_s);
+    std::fs::write(out.join("summary.json"), serde_json::to_string_pretty(&summary)?)?;
+    e2e::soak::plots(picks, out)?;
+    println!("{}", serde_json::to_string_pretty(&summary)?);
+    Ok(())
+}
+
 fn main() -> anyhow::Result<()> {
     let args = Args::parse();
+    if args.summarize {
+        let text = std::fs::read_to_string(args.out.join("soak.jsonl")).context("the soak's record")?;
+        let picks: Vec<Pick> = text.lines().map(serde_json::from_str).collect::<Result<_, _>>()?;
+        let wall: f64 = picks.iter().map(|p| p.wall_s).sum();
+        return conclude(&picks, &args.out, wall);
+    }
     let realtime = args.realtime.unwrap_or(args.picks / 10).min(args.picks);
     let ws = std::path::absolute(args.out.join("workspace"))?;
     std::fs::create_dir_all(&ws)?;
@@ -218,12 +236,5 @@ fn main() -> anyhow::Result<()> {
         let to = if clock == "lockstep" { n - realtime } else { n };
         at = soak.run(at, to, clock)?.max(at + 1);
     }
-    let summary = e2e::soak::summary(&soak.picks, started.elapsed().as_secs_f64());
-    std::fs::write(
-        soak.args.out.join("summary.json"),
-        serde_json::to_string_pretty(&summary)?,
-    )?;
-    e2e::soak::plots(&soak.picks, &soak.args.out)?;
-    println!("{}", serde_json::to_string_pretty(&summary)?);
-    Ok(())
+    conclude(&soak.picks, &soak.args.out, started.elapsed().as_secs_f64())
 }
