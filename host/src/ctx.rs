@@ -29,6 +29,9 @@ pub struct RunOptions {
     pub plugins_dir: PathBuf,
     /// Train for this many iterations instead of the recipe's (quick runs, tests).
     pub train_iterations: Option<usize>,
+    /// A program that compiles plugins into the cache when it is cold (`cellhost
+    /// compile-plugin`; plugin_runtime::Runtime::compile_elsewhere); None: in this process.
+    pub compiler: Option<(PathBuf, Vec<std::ffi::OsString>)>,
 }
 
 pub struct Ctx {
@@ -77,7 +80,11 @@ impl Ctx {
     pub fn runtime(&mut self) -> anyhow::Result<Arc<plugin_runtime::Runtime>> {
         if self.runtime.is_none() {
             let cache = self.workspace.join("cache").join("plugins");
-            self.runtime = Some(Arc::new(plugin_runtime::Runtime::new(Some(cache))?));
+            let mut runtime = plugin_runtime::Runtime::new(Some(cache))?;
+            if let Some((program, args)) = self.options.compiler.clone() {
+                runtime = runtime.compile_elsewhere(program, args);
+            }
+            self.runtime = Some(Arc::new(runtime));
         }
         Ok(self.runtime.clone().expect("made above"))
     }

@@ -6,7 +6,9 @@
 //! Exit codes: 0 done, 1 invalid program, 3 a step failed, 130 Ctrl-C. `schema` writes JSON
 //! Schemas of the three file kinds for editors.
 
-// The train skill frees and takes back buffers of 8-74 MB every step (Cargo.toml).
+// The train skill frees and takes back buffers of 8-74 MB every step (Cargo.toml). The
+// `system-allocator` feature is for heap profilers (heaptrack), which see only malloc.
+#[cfg(not(feature = "system-allocator"))]
 #[global_allocator]
 static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
@@ -83,6 +85,14 @@ enum Command {
         #[arg(long, default_value = concat!(env!("CARGO_MANIFEST_DIR"), "/../cells/panda-blocks/cell.yaml"))]
         cell: PathBuf,
     },
+    /// Compile plugin components into a cache folder: what `run` starts as a child process on
+    /// a cold cache (plugin_runtime::Runtime::compile_elsewhere).
+    #[command(hide = true)]
+    CompilePlugin {
+        #[arg(long)]
+        cache: PathBuf,
+        wasm: Vec<PathBuf>,
+    },
 }
 
 /// The skills shipped with the host.
@@ -151,8 +161,10 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     // A kernel path this CPU cannot run is refused before anything moves, not by a panic at
     // the servo's first inference with the arm out of its home pose.
-    if !matches!(cli.command, Command::Check { .. } | Command::Schema { .. })
-        && let Err(e) = graspnet::isa::Isa::from_env()
+    if !matches!(
+        cli.command,
+        Command::Check { .. } | Command::Schema { .. } | Command::CompilePlugin { .. }
+    ) && let Err(e) = graspnet::isa::Isa::from_env()
     {
         eprintln!("cellhost: {e}; nothing was run");
         return ExitCode::from(1);
@@ -211,6 +223,11 @@ fn main() -> ExitCode {
                 options: cellhost::ctx::RunOptions {
                     plugins_dir: plugins.unwrap_or_else(default_plugins),
                     train_iterations,
+                    // A cold cache is compiled by a child: the compiler's memory leaves
+                    // with it (docs/benchmarks.md, the soak).
+                    compiler: std::env::current_exe()
+                        .ok()
+                        .map(|me| (me, vec!["compile-plugin".into()])),
                 },
             };
             match run(args) {
@@ -246,5 +263,14 @@ fn main() -> ExitCode {
                 ExitCode::from(1)
             }
         },
+        Command::CompilePlugin { cache, wasm } => {
+            for w in &wasm {
+                if let Err(e) = plugin_runtime::compile_into_cache(&cache, w) {
+                    eprintln!("cellhost compile-plugin: {e}");
+                    return ExitCode::from(1);
+                }
+            }
+            ExitCode::SUCCESS
+        }
     }
 }

@@ -4,11 +4,12 @@
 
 use sha2::{Digest, Sha256};
 use std::hash::{Hash, Hasher};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use wasmtime::Engine;
 use wasmtime::component::Component;
 
-pub fn compile(engine: &Engine, dir: &Path, bytes: &[u8]) -> anyhow::Result<(Component, bool)> {
+/// What names `bytes` compiled by `engine`, in memory and on disk.
+pub fn key(engine: &Engine, bytes: &[u8]) -> String {
     // DefaultHasher::new() has fixed keys: stable across runs (a new Rust may change it, which
     // only costs a recompile).
     let mut compat = std::collections::hash_map::DefaultHasher::new();
@@ -16,22 +17,30 @@ pub fn compile(engine: &Engine, dir: &Path, bytes: &[u8]) -> anyhow::Result<(Com
     let mut h = Sha256::new();
     h.update(bytes);
     h.update(compat.finish().to_le_bytes());
-    let key: String = h.finalize()[..16].iter().map(|b| format!("{b:02x}")).collect();
-    let path = dir.join(format!("{key}.cwasm"));
+    h.finalize()[..16].iter().map(|b| format!("{b:02x}")).collect()
+}
+
+fn path(dir: &Path, key: &str) -> PathBuf {
+    dir.join(format!("{key}.cwasm"))
+}
+
+/// The cached component of `key`, if there is one that loads.
+pub fn read(engine: &Engine, dir: &Path, key: &str) -> Option<Component> {
     // Read into memory rather than mapped: a cache file truncated by someone else while in
     // use would otherwise crash the host (SIGBUS).
-    if let Ok(compiled) = std::fs::read(&path) {
-        // SAFETY: the file is one this function wrote for this engine configuration (the key
-        // covers it), in a folder the host owns; wasmtime still checks its header. A file that
-        // fails to load is recompiled below.
-        if let Ok(c) = unsafe { Component::deserialize(engine, &compiled) } {
-            return Ok((c, true));
-        }
-    }
+    let compiled = std::fs::read(path(dir, key)).ok()?;
+    // SAFETY: the file is one `write` wrote for this engine configuration (the key covers
+    // it), in a folder the host owns; wasmtime still checks its header. A file that fails to
+    // load is recompiled by the caller.
+    unsafe { Component::deserialize(engine, &compiled) }.ok()
+}
+
+/// Compiles `bytes` and keeps the result under `key` (a cache that cannot be written only
+/// costs a recompile next time).
+pub fn compile(engine: &Engine, dir: &Path, key: &str, bytes: &[u8]) -> anyhow::Result<Component> {
     let component = Component::from_binary(engine, bytes)?;
-    // A cache that cannot be written only costs a recompile next time.
-    let _ = write_atomic(dir, &path, &component.serialize()?);
-    Ok((component, false))
+    let _ = write_atomic(dir, &path(dir, key), &component.serialize()?);
+    Ok(component)
 }
 
 fn write_atomic(dir: &Path, path: &Path, bytes: &[u8]) -> std::io::Result<()> {

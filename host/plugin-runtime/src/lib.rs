@@ -18,7 +18,7 @@ mod swap;
 
 pub use error::PluginError;
 pub use plugin::Plugin;
-pub use runtime::{Limits, Loaded, Runtime};
+pub use runtime::{Limits, Loaded, Runtime, compile_into_cache};
 pub use swap::{HotPlugin, Source, SwapEvent};
 
 wasmtime::component::bindgen!({

@@ -4,9 +4,12 @@ use crate::error::PluginError;
 use crate::plugin::Plugin;
 use crate::state::State;
 use crate::{VisionPlugin, VisionPluginPre, cache};
+use std::collections::HashMap;
+use std::ffi::OsString;
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
+use std::process::{Command, Stdio};
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
 use std::time::Duration;
 use wasmtime::component::{Component, HasSelf, Linker};
 use wasmtime::{Config, Engine};
@@ -39,6 +42,11 @@ pub struct Runtime {
     engine: Engine,
     linker: Linker<State>,
     cache_dir: Option<PathBuf>,
+    /// A program that compiles into the disk cache (`compile_elsewhere`).
+    compiler: Option<(PathBuf, Vec<OsString>)>,
+    /// The newest component of each path, by its key: a servo starts its plugin every pick,
+    /// and reading and loading ~60 MB of compiled code each time made the host's memory climb.
+    memo: Mutex<HashMap<PathBuf, (String, Component)>>,
     stop: Arc<AtomicBool>,
 }
 
@@ -48,12 +56,14 @@ pub struct Loaded {
     pub name: String,
     pub path: PathBuf,
     pub(crate) pre: VisionPluginPre<State>,
-    /// Whether the compiled code came from the disk cache.
+    /// Whether the compiled code was already there (the disk cache, or an earlier load of the
+    /// same bytes by this runtime), not compiled for this load.
     pub from_cache: bool,
 }
 
 impl Runtime {
-    /// `cache_dir`: where compiled components are kept between runs (None: compile every time).
+    /// `cache_dir`: where compiled components are kept between runs (None: only in memory, a
+    /// component compiled once per runtime).
     pub fn new(cache_dir: Option<PathBuf>) -> anyhow::Result<Self> {
         let mut config = Config::new();
         config.epoch_interruption(true).wasm_component_model(true);
@@ -83,8 +93,21 @@ impl Runtime {
             engine,
             linker,
             cache_dir,
+            compiler: None,
+            memo: Mutex::default(),
             stop,
         })
+    }
+
+    /// Components missing from the disk cache are compiled by running `program args..
+    /// --cache <cache_dir> <component>` (a program that calls [`compile_into_cache`]), then
+    /// read from the cache. Why: compiling a plugin takes the compiler hundreds of MB that its
+    /// allocator then keeps; in a child they go back to the system when it exits, and a
+    /// long-lived control process stays at the size of a warm start. Where the program fails,
+    /// the component is compiled here, as without it.
+    pub fn compile_elsewhere(mut self, program: PathBuf, args: Vec<OsString>) -> Self {
+        self.compiler = Some((program, args));
+        self
     }
 
     /// Compiles (or takes from the cache) a component and checks that it implements the
@@ -95,7 +118,7 @@ impl Runtime {
             path: shown.clone(),
             source,
         })?;
-        let (component, from_cache) = self.compile(&bytes).map_err(|e| PluginError::Compile {
+        let (component, from_cache) = self.compile(path, &bytes).map_err(|e| PluginError::Compile {
             path: shown.clone(),
             message: format!("{e:#}"),
         })?;
@@ -117,11 +140,46 @@ impl Runtime {
         })
     }
 
-    fn compile(&self, bytes: &[u8]) -> anyhow::Result<(Component, bool)> {
-        match &self.cache_dir {
-            Some(dir) => cache::compile(&self.engine, dir, bytes),
-            None => Ok((Component::from_binary(&self.engine, bytes)?, false)),
+    fn compile(&self, path: &Path, bytes: &[u8]) -> anyhow::Result<(Component, bool)> {
+        let key = cache::key(&self.engine, bytes);
+        let known = (self.memo.lock().unwrap_or_else(|e| e.into_inner()))
+            .get(path)
+            .filter(|(k, _)| *k == key)
+            .map(|(_, c)| c.clone());
+        if let Some(c) = known {
+            return Ok((c, true));
         }
+        let (component, from_cache) = match &self.cache_dir {
+            None => (Component::from_binary(&self.engine, bytes)?, false),
+            Some(dir) => match cache::read(&self.engine, dir, &key) {
+                Some(c) => (c, true),
+                None => match self.compiled_elsewhere(path, dir, &key) {
+                    Some(c) => (c, false),
+                    None => (cache::compile(&self.engine, dir, &key, bytes)?, false),
+                },
+            },
+        };
+        self.memo
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .insert(path.to_path_buf(), (key, component.clone()));
+        Ok((component, from_cache))
+    }
+
+    fn compiled_elsewhere(&self, path: &Path, dir: &Path, key: &str) -> Option<Component> {
+        let (program, args) = self.compiler.as_ref()?;
+        // Its errors are the in-process compile's too, which reports them: not shown twice.
+        let done = Command::new(program)
+            .args(args)
+            .arg("--cache")
+            .arg(dir)
+            .arg(path)
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .status()
+            .is_ok_and(|s| s.success());
+        done.then(|| cache::read(&self.engine, dir, key)).flatten()
     }
 
     /// A fresh instance in its own Store, instantiated and configured within
@@ -135,6 +193,18 @@ impl Runtime {
     ) -> Result<Plugin, PluginError> {
         Plugin::new(&self.engine, loaded, limits, model, config)
     }
+}
+
+/// Compiles the component at `wasm` into `cache_dir`, as a [`Runtime`] of the same wasmtime
+/// configuration will look for it: the child's side of [`Runtime::compile_elsewhere`].
+pub fn compile_into_cache(cache_dir: &Path, wasm: &Path) -> Result<(), PluginError> {
+    Runtime::new(Some(cache_dir.to_path_buf()))
+        .map_err(|e| PluginError::Compile {
+            path: wasm.display().to_string(),
+            message: format!("{e:#}"),
+        })?
+        .load(wasm)
+        .map(|_| ())
 }
 
 impl Drop for Runtime {

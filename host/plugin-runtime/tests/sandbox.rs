@@ -158,6 +158,50 @@ fn compiled_components_are_cached_on_disk() {
 }
 
 #[test]
+fn a_runtime_compiles_a_component_once_and_again_only_when_its_bytes_change() {
+    let d = scratch("memo");
+    let p = d.join("plugin.wasm");
+    std::fs::copy(wasm("template-match"), &p).unwrap();
+    let rt = runtime();
+    assert!(!rt.load(&p).unwrap().from_cache);
+    // Every pick starts its plugin: the second start takes the first one's code.
+    assert!(rt.load(&p).unwrap().from_cache, "compiled twice");
+    // A new version under the same name (a hot swap) is compiled, not the old code reused.
+    std::fs::copy(wasm("misbehave"), &p).unwrap();
+    assert!(
+        !rt.load(&p).unwrap().from_cache,
+        "a changed component was not recompiled"
+    );
+}
+
+#[test]
+fn a_compiler_program_is_called_with_the_cache_and_the_component_and_its_failure_is_survived() {
+    let d = scratch("elsewhere");
+    let seen = d.join("args");
+    let cache = d.join("cache");
+    let rt = plugin_runtime::Runtime::new(Some(cache.clone()))
+        .unwrap()
+        .compile_elsewhere(
+            "sh".into(),
+            vec![
+                "-c".into(),
+                format!("echo \"$@\" > {}; exit 1", seen.display()).into(),
+                "compiler".into(),
+            ],
+        );
+    let w = wasm("template-match");
+    let loaded = rt.load(&w).unwrap();
+    assert!(!loaded.from_cache);
+    let args = std::fs::read_to_string(&seen).unwrap();
+    assert_eq!(
+        args.trim(),
+        format!("--cache {} {}", cache.display(), w.display())
+    );
+    // Compiled here instead, and cached for the next start.
+    assert_eq!(std::fs::read_dir(&cache).unwrap().count(), 1);
+}
+
+#[test]
 fn hostile_frames_and_views_at_the_inference_import_get_answers_or_reasons_and_the_host_lives() {
     // A network the host runs natively (graspnet's export, untrained), asked by a plugin for
     // maps of 1-px frames, views far outside, frames whose bytes do not match their size...
