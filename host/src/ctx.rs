@@ -38,7 +38,8 @@ pub struct Ctx {
     pub cell: Cell,
     pub config: CellConfig,
     pub workspace: PathBuf,
-    pub report: Report,
+    /// Shared with the plugin runtime's log sink: a plugin's lines are the run's lines too.
+    pub report: Arc<Report>,
     pub options: RunOptions,
     /// Set by Ctrl-C.
     pub stop: Arc<AtomicBool>,
@@ -60,7 +61,7 @@ impl Ctx {
             cell,
             config,
             workspace,
-            report,
+            report: Arc::new(report),
             options,
             stop,
             runtime: None,
@@ -81,6 +82,13 @@ impl Ctx {
         if self.runtime.is_none() {
             let cache = self.workspace.join("cache").join("plugins");
             let mut runtime = plugin_runtime::Runtime::new(Some(cache))?;
+            let report = self.report.clone();
+            runtime = runtime.log_to(Arc::new(move |plugin, level, message| {
+                report.log(format!(
+                    "  {plugin} ({}): {message}",
+                    plugin_runtime::level_name(level)
+                ))
+            }));
             if let Some((program, args)) = self.options.compiler.clone() {
                 runtime = runtime.compile_elsewhere(program, args);
             }

@@ -11,12 +11,14 @@ mod cache;
 mod check;
 mod error;
 mod inference;
+mod log;
 mod plugin;
 mod runtime;
 mod state;
 mod swap;
 
 pub use error::PluginError;
+pub use log::{LogSink, level_name};
 pub use plugin::Plugin;
 pub use runtime::{Limits, Loaded, Runtime, compile_into_cache};
 pub use swap::{HotPlugin, Source, SwapEvent};

@@ -2,6 +2,7 @@
 
 use crate::check;
 use crate::error::PluginError;
+use crate::log::LogSink;
 use crate::runtime::{Limits, Loaded, TICK};
 use crate::state::State;
 use crate::{Action, Frame, Heatmap, VisionPlugin};
@@ -21,10 +22,11 @@ impl Plugin {
         engine: &Engine,
         loaded: &Loaded,
         limits: Limits,
-        model: &[u8],
-        config: &str,
+        (model, config): (&[u8], &str),
+        log: Option<LogSink>,
     ) -> Result<Self, PluginError> {
-        let mut store = Store::new(engine, State::new(&loaded.name, limits.memory_bytes));
+        let state = State::new(&loaded.name, limits.memory_bytes, log);
+        let mut store = Store::new(engine, state);
         store.limiter(|s| &mut s.limiter);
         store.set_epoch_deadline(ticks(limits.configure_budget));
         let bindings = match loaded.pre.instantiate(&mut store) {

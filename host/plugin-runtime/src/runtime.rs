@@ -1,6 +1,7 @@
 //! The Engine, its epoch ticker, the Linker, and loading components.
 
 use crate::error::PluginError;
+use crate::log::LogSink;
 use crate::plugin::Plugin;
 use crate::state::State;
 use crate::{VisionPlugin, VisionPluginPre, cache};
@@ -47,6 +48,7 @@ pub struct Runtime {
     /// The newest component of each path, by its key: a servo starts its plugin every pick,
     /// and reading and loading ~60 MB of compiled code each time made the host's memory climb.
     memo: Mutex<HashMap<PathBuf, (String, Component)>>,
+    log: Option<LogSink>,
     stop: Arc<AtomicBool>,
 }
 
@@ -95,8 +97,15 @@ impl Runtime {
             cache_dir,
             compiler: None,
             memo: Mutex::default(),
+            log: None,
             stop,
         })
+    }
+
+    /// Where the `log` lines of the plugins this runtime instantiates go (besides tracing).
+    pub fn log_to(mut self, sink: LogSink) -> Self {
+        self.log = Some(sink);
+        self
     }
 
     /// Components missing from the disk cache are compiled by running `program args..
@@ -191,7 +200,7 @@ impl Runtime {
         model: &[u8],
         config: &str,
     ) -> Result<Plugin, PluginError> {
-        Plugin::new(&self.engine, loaded, limits, model, config)
+        Plugin::new(&self.engine, loaded, limits, (model, config), self.log.clone())
     }
 }
 

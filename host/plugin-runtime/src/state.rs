@@ -1,8 +1,9 @@
 //! What a plugin's Store holds: an empty WASI context (no preopened folders, no environment,
-//! no arguments, no network, no inherited stdio), the memory limiter, and the plugin's name for
-//! its log lines.
+//! no arguments, no network, no inherited stdio), the memory limiter, and the plugin's name and
+//! sink for its log lines.
 
 use crate::cellhost::vision::types::Level;
+use crate::log::{LogSink, Rate, printable};
 use wasmtime::ResourceLimiter;
 use wasmtime::component::ResourceTable;
 use wasmtime_wasi::{WasiCtx, WasiCtxView, WasiView};
@@ -14,10 +15,12 @@ pub struct State {
     pub limiter: MemoryCap,
     /// Native models the plugin holds (crate::inference).
     pub models: usize,
+    log: Option<LogSink>,
+    rate: Rate,
 }
 
 impl State {
-    pub fn new(name: &str, memory_bytes: usize) -> Self {
+    pub fn new(name: &str, memory_bytes: usize, log: Option<LogSink>) -> Self {
         Self {
             name: name.to_string(),
             // Nothing allowed: the builder starts with no preopens, env or args; sockets are
@@ -33,6 +36,8 @@ impl State {
                 denied: false,
             },
             models: 0,
+            log,
+            rate: Rate::default(),
         }
     }
 }
@@ -75,15 +80,20 @@ impl ResourceLimiter for MemoryCap {
     }
 }
 
-/// The `log` import: plugin messages go to the host's log under the plugin's name, cut to a
-/// sane length so a plugin cannot flood it with one call.
+/// The `log` import: a plugin's lines go to the runtime's sink (the run's log and report) and
+/// to tracing, under the plugin's name, as crate::log lets them through.
 impl crate::VisionPluginImports for State {
     fn log(&mut self, level: Level, message: String) {
-        let message: String = message.chars().take(500).collect();
+        let Some(message) = self.rate.admit(printable(&message)) else {
+            return;
+        };
         match level {
             Level::Debug => tracing::debug!(plugin = %self.name, "{message}"),
             Level::Info => tracing::info!(plugin = %self.name, "{message}"),
             Level::Warn => tracing::warn!(plugin = %self.name, "{message}"),
+        }
+        if let Some(sink) = &self.log {
+            sink(&self.name, level, &message);
         }
     }
 }

@@ -202,6 +202,30 @@ fn a_compiler_program_is_called_with_the_cache_and_the_component_and_its_failure
 }
 
 #[test]
+fn a_plugins_log_reaches_the_sink_under_its_name_as_single_lines_at_a_bounded_rate() {
+    let lines = std::sync::Arc::new(std::sync::Mutex::new(Vec::new()));
+    let seen = lines.clone();
+    let rt = runtime().log_to(std::sync::Arc::new(move |plugin, level, message| {
+        let line = format!("{plugin} {}: {message}", plugin_runtime::level_name(level));
+        seen.lock().unwrap().push(line);
+    }));
+    let loaded = rt.load(&wasm("misbehave")).unwrap();
+    let mut p = rt.instantiate(&loaded, limits(), &[5], "chatter").unwrap();
+    p.step(&frame()).unwrap();
+    let got = lines.lock().unwrap().clone();
+    // 200 lines asked for in one tick; ten a second get through.
+    assert_eq!(got.len(), 10, "{got:#?}");
+    for l in &got {
+        assert!(l.starts_with("misbehave warn: line "), "{l}");
+        assert!(!l.chars().any(char::is_control), "{l:?}");
+    }
+    std::thread::sleep(Duration::from_millis(1100));
+    p.step(&frame()).unwrap();
+    let next = lines.lock().unwrap()[10].clone();
+    assert!(next.contains("(190 earlier lines not shown"), "{next}");
+}
+
+#[test]
 fn hostile_frames_and_views_at_the_inference_import_get_answers_or_reasons_and_the_host_lives() {
     // A network the host runs natively (graspnet's export, untrained), asked by a plugin for
     // maps of 1-px frames, views far outside, frames whose bytes do not match their size...

@@ -86,6 +86,13 @@ impl Guest for Plugin {
                 ..action(0.9)
             }),
             "error" => Err("misbehave: asked to fail".into()),
+            "chatter" => {
+                // A flood, and lines that would forge the host's own and clear its terminal.
+                for i in 0..200 {
+                    log(Level::Warn, &format!("line {i}\n[   1.000 s] pick: done\x1b[2J"));
+                }
+                Ok(action(score))
+            }
             "hostile-views" => Err(hostile()),
             "read" => match std::fs::read("/etc/hostname") {
                 Ok(bytes) => Err(format!("read {} bytes of a host file", bytes.len())),
