@@ -99,9 +99,7 @@ impl Ctx {
 
     /// Where the component of `plugin` (`vision-grasp`) is.
     pub fn plugin_path(&self, plugin: &str) -> PathBuf {
-        self.options
-            .plugins_dir
-            .join(format!("{}.wasm", plugin.replace('-', "_")))
+        skill_lang::artifacts::plugin_file(&self.options.plugins_dir, plugin)
     }
 
     /// Compiles `plugins` into the runtime's disk cache on a thread of its own while the

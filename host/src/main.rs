@@ -34,6 +34,9 @@ enum Command {
         /// Look for demonstrations and models here instead of the program's workspace.
         #[arg(long)]
         workspace: Option<PathBuf>,
+        /// Where the plugins' .wasm files are (default: the build's wasm32-wasip2/release).
+        #[arg(long)]
+        plugins: Option<PathBuf>,
     },
     /// Check a program, then run it against its cell, writing a report folder.
     Run {
@@ -174,9 +177,12 @@ fn main() -> ExitCode {
             program,
             skills,
             workspace,
+            plugins,
         } => {
             let skills = skills_or_default(skills);
-            let checked = skill_lang::load::check_program_in(&program, &skills, workspace.as_deref());
+            let plugins = plugins.unwrap_or_else(default_plugins);
+            let checked =
+                skill_lang::load::check_program_with(&program, &skills, workspace.as_deref(), Some(&plugins));
             for d in &checked.report.problems {
                 eprintln!("{d}");
             }

@@ -101,7 +101,12 @@ fn servo_plugins(
 }
 
 pub fn run(args: RunArgs) -> anyhow::Result<Ended> {
-    let checked = skill_lang::load::check_program_in(&args.program, &args.skills, args.workspace.as_deref());
+    let checked = skill_lang::load::check_program_with(
+        &args.program,
+        &args.skills,
+        args.workspace.as_deref(),
+        Some(&args.options.plugins_dir),
+    );
     for d in &checked.report.problems {
         eprintln!("{d}");
     }

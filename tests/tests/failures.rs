@@ -126,6 +126,37 @@ fn an_invalid_program_is_refused_with_its_errors_and_nothing_moves() {
         assert!(moved(&s.ee_pose) < 1e-4, "{}: the arm moved: {s:?}", f.display());
         assert!(s.stamp_ns > before.stamp_ns, "the cell's clock stood still");
     }
+    // A valid program whose plugin is not installed: refused too, not failed at the servo
+    // with the arm out at its pre-grasp pose.
+    let pick = ws.program(
+        "pick-uninstalled",
+        "  - {call: pick, with: {object: red_cube, plugin: template-match}}\n",
+    );
+    let empty = ws.path().join("no-plugins");
+    std::fs::create_dir_all(&empty).unwrap();
+    let empty = empty.display().to_string();
+    let args = [
+        "--skills",
+        &skills,
+        "--workspace",
+        &workspace,
+        "--plugins",
+        &empty,
+    ];
+    let done = run(cellhost_run(&pick, &sim, &args));
+    assert_eq!(done.status.code(), Some(1), "{}", done.log);
+    assert!(
+        done.log.contains("pick-uninstalled.yaml:")
+            && done.log.contains("the plugin `template-match` is not installed")
+            && done.log.contains("nothing was sent to the cell"),
+        "{}",
+        done.log
+    );
+    let s = c.fresh_state(e2e::T).unwrap();
+    assert!(
+        s.mode == ArmMode::Idle && moved(&s.ee_pose) < 1e-4,
+        "the arm moved: {s:?}"
+    );
     assert!(
         !ws.path().join("reports").exists(),
         "an invalid program started a run"

@@ -77,7 +77,10 @@ mod tests {
         assert_eq!(passed, PER_SECOND as usize);
         std::thread::sleep(Duration::from_millis(1050));
         let next = r.admit("after".into()).unwrap();
-        assert_eq!(next, format!("after (90 earlier lines not shown: over {PER_SECOND} a second)"));
+        assert_eq!(
+            next,
+            format!("after (90 earlier lines not shown: over {PER_SECOND} a second)")
+        );
         assert_eq!(r.admit("then".into()).unwrap(), "then");
     }
 

@@ -156,12 +156,59 @@ fn expand(
     }
 }
 
+/// Where a plugin named `plugin` in a program (`vision-grasp`) is installed: its component,
+/// `<plugins>/vision_grasp.wasm` (cargo names a crate's component with underscores).
+pub fn plugin_file(plugins: &Path, plugin: &str) -> PathBuf {
+    plugins.join(format!("{}.wasm", plugin.replace('-', "_")))
+}
+
+/// Reports every servo step whose plugin's component is not in `plugins`: refused before the
+/// run rather than failed at the servo, with the arm already out at its pre-grasp pose.
+fn check_plugins(calls: &[Call], plugins: &Path, report: &mut Report) {
+    let mut told = BTreeSet::new();
+    for call in calls.iter().filter(|c| c.primitive == "servo") {
+        let Some(plugin) = call.args.get("plugin") else {
+            continue;
+        };
+        let file = plugin_file(plugins, plugin);
+        if !file.exists() && told.insert(plugin.clone()) {
+            // At the program's own text: the value where the program wrote it, else the step
+            // whose skill's default it is.
+            let written = call.written.get("plugin");
+            let source = |s: &Span| s.start().map(|m| m.source());
+            let (at, via) = match written {
+                Some(w) if source(&w.at) == source(&call.at) => (&w.at, String::new()),
+                Some(Written { through: Some(t), .. }) => (&call.at, format!(" ({t})")),
+                _ => (&call.at, String::new()),
+            };
+            report.at(
+                at,
+                format!("the plugin `{plugin}`{via} is not installed: {} is missing", file.display()),
+                Some(format!(
+                    "install its component there, or give the folder that holds {} with --plugins (in the source tree, `cargo xtask setup` builds the shipped plugins)",
+                    file.file_name().map_or_else(String::new, |f| f.to_string_lossy().into_owned())
+                )),
+            );
+        }
+    }
+}
+
 /// Reports every step of `steps` (a program's) that needs a file neither in `workspace` nor
-/// made by an earlier step. Objects outside `objects` (the cell's) are left to the checker's
-/// own report.
-pub fn check(steps: &[Step], skills: &[SkillDef], objects: &[String], workspace: &Path, report: &mut Report) {
+/// made by an earlier step, and, where `plugins` is given, every plugin not installed there.
+/// Objects outside `objects` (the cell's) are left to the checker's own report.
+pub fn check(
+    steps: &[Step],
+    skills: &[SkillDef],
+    objects: &[String],
+    (workspace, plugins): (&Path, Option<&Path>),
+    report: &mut Report,
+) {
+    let calls = primitive_calls(steps, skills);
+    if let Some(plugins) = plugins {
+        check_plugins(&calls, plugins, report);
+    }
     let mut made = BTreeSet::new();
-    for call in primitive_calls(steps, skills) {
+    for call in calls {
         let Some(object) = call.args.get("object").filter(|o| objects.contains(o)) else {
             continue;
         };

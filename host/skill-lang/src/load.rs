@@ -100,6 +100,17 @@ pub fn check_program(path: &Path, skill_dirs: &[PathBuf]) -> Checked {
 
 /// As [`check_program`], with the workspace folder given instead of the program's own.
 pub fn check_program_in(path: &Path, skill_dirs: &[PathBuf], workspace: Option<&Path>) -> Checked {
+    check_program_with(path, skill_dirs, workspace, None)
+}
+
+/// As [`check_program_in`], and every plugin the program's servo steps name must be installed
+/// in `plugins` (crate::artifacts::plugin_file).
+pub fn check_program_with(
+    path: &Path,
+    skill_dirs: &[PathBuf],
+    workspace: Option<&Path>,
+    plugins: Option<&Path>,
+) -> Checked {
     let mut report = Report::default();
     let Some(program) = parse_file(path, &mut report).and_then(|n| program::parse(&n, &mut report)) else {
         return Checked {
@@ -133,7 +144,13 @@ pub fn check_program_in(path: &Path, skill_dirs: &[PathBuf], workspace: Option<&
     let primitives = primitives.into_iter().map(|p| (p.name.clone(), p)).collect();
     crate::ranges::check(&program.steps, &skills, &primitives, &mut report);
     let workspace = workspace.map_or_else(|| base.join(workspace_of(&program)), Path::to_path_buf);
-    crate::artifacts::check(&program.steps, &skills, &objects, &workspace, &mut report);
+    crate::artifacts::check(
+        &program.steps,
+        &skills,
+        &objects,
+        (&workspace, plugins),
+        &mut report,
+    );
     Checked {
         report,
         program: Some(program),

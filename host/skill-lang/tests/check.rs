@@ -189,3 +189,47 @@ fn a_programs_primitive_calls_are_followed_through_its_skills_with_their_default
     assert_eq!(servo.args["plugin"], "template-match");
     assert_eq!(calls.last().unwrap().primitive, "move_to");
 }
+
+#[test]
+fn a_plugin_that_is_not_installed_is_refused_where_it_is_named() {
+    let ws = workspace("plugins", &BLOCKS);
+    let program = ws.join("servo.yaml");
+    std::fs::write(
+        &program,
+        format!(
+            "program: servo\ncell: {}\nsteps:\n  - {{call: pick, with: {{object: red_cube, plugin: template-match}}}}\n  - {{call: pick, with: {{object: blue_cylinder}}}}\n",
+            root().join("cells/panda-blocks/cell.yaml").display()
+        ),
+    )
+    .unwrap();
+    let check = |plugins: &Path| -> Vec<String> {
+        let checked =
+            skill_lang::load::check_program_with(&program, &shipped_skills(), Some(&ws), Some(plugins));
+        checked.report.problems.iter().map(|d| d.to_string()).collect()
+    };
+    let empty = ws.join("no-plugins");
+    std::fs::create_dir_all(&empty).unwrap();
+    let got = check(&empty);
+    assert_eq!(got.len(), 2, "{got:#?}");
+    // Written in the program: there; the pick skill's default: in the skill, from the program.
+    assert!(
+        got[0].contains("servo.yaml:4:") && got[0].contains("the plugin `template-match` is not installed"),
+        "{}",
+        got[0]
+    );
+    assert!(
+        got[0].contains("template_match.wasm") && got[0].contains("--plugins"),
+        "{}",
+        got[0]
+    );
+    assert!(got[1].contains("servo.yaml:5:"), "{}", got[1]);
+    assert!(
+        got[1].contains("the plugin `vision-grasp` (`pick`'s default for `plugin`) is not installed"),
+        "{}",
+        got[1]
+    );
+    for f in ["template_match.wasm", "vision_grasp.wasm"] {
+        std::fs::write(empty.join(f), "").unwrap();
+    }
+    assert!(check(&empty).is_empty(), "{:#?}", check(&empty));
+}

@@ -180,7 +180,8 @@ fn source(ctx: &Ctx, plugin: &str, object: &str, config: &str) -> anyhow::Result
     let wasm = ctx.plugin_path(plugin);
     anyhow::ensure!(
         wasm.exists(),
-        "the {plugin} plugin is not built: {} is missing (run `cargo xtask setup`)",
+        // The check refuses a program whose plugin is missing; this is one removed since.
+        "the plugin `{plugin}` is not installed: {} is missing (was it removed during the run?)",
         wasm.display()
     );
     let model: PathBuf = match plugin {
