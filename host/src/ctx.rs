@@ -138,8 +138,11 @@ impl Ctx {
     /// A state taken after this call. The zero twist first is a command: a lockstep cell
     /// advances one frame for it (and publishes states); a realtime one holds still.
     pub fn state_now(&self) -> anyhow::Result<cell_protocol::State> {
+        // The old states dropped first: a lockstep cell answers the command with its next
+        // states within a millisecond, before a drop after it would run.
+        self.cell.skip_states();
         self.halt();
-        Ok(self.cell.fresh_state(T)?)
+        Ok(self.cell.state(T)?)
     }
 
     /// The cell is a simulator only if it answers the simulator's keys; a real cell does not.

@@ -6,8 +6,8 @@ use cell_config::CellConfig;
 use cell_protocol::*;
 use serde::Serialize;
 use serde::de::DeserializeOwned;
-use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 use zenoh::Wait;
 use zenoh::handlers::{FifoChannel, FifoChannelHandler, RingChannel, RingChannelHandler};
@@ -55,10 +55,37 @@ fn zerr(e: impl std::fmt::Display) -> CellError {
     CellError::Zenoh(e.to_string())
 }
 
+type Frames = Subscriber<RingChannelHandler<Sample>>;
+
+/// The camera subscription, there only while someone watches: a simulated cell renders only
+/// the frames someone receives (docs/cell-protocol.md), so between looks a lockstep cell
+/// runs its motions at the speed of physics.
+#[derive(Default)]
+struct Camera {
+    frames: Option<Arc<Frames>>,
+    watchers: usize,
+}
+
+/// Keeps the camera subscribed while it lives (`Cell::watch_camera`).
+pub struct CameraWatch {
+    camera: Arc<Mutex<Camera>>,
+}
+
+impl Drop for CameraWatch {
+    fn drop(&mut self) {
+        let mut c = self.camera.lock().unwrap_or_else(|e| e.into_inner());
+        c.watchers -= 1;
+        if c.watchers == 0 {
+            c.frames = None;
+        }
+    }
+}
+
 pub struct Cell {
     session: zenoh::Session,
     keys: Keys,
-    frames: Subscriber<RingChannelHandler<Sample>>,
+    camera_key: String,
+    camera: Arc<Mutex<Camera>>,
     states: Subscriber<RingChannelHandler<Sample>>,
     events: Subscriber<RingChannelHandler<Sample>>,
     twist: Publisher<'static>,
@@ -77,12 +104,6 @@ impl Cell {
         let config = zenoh_config(endpoints).map_err(zerr)?;
         let session = zenoh::open(config).wait().map_err(zerr)?;
         let keys = Keys::new(&cell.id);
-        // Only the newest frames matter to a controller; a slow one must not see stale ones.
-        let frames = session
-            .declare_subscriber(keys.camera(&cell.camera.name))
-            .with(RingChannel::new(1))
-            .wait()
-            .map_err(zerr)?;
         let states = session
             .declare_subscriber(keys.state())
             .with(RingChannel::new(1))
@@ -121,8 +142,9 @@ impl Cell {
             .map_err(zerr)?;
         Ok(Self {
             session,
+            camera_key: keys.camera(&cell.camera.name),
             keys,
-            frames,
+            camera: Arc::default(),
             states,
             events,
             twist,
@@ -223,12 +245,44 @@ impl Cell {
         })
     }
 
-    /// The next frame to arrive (or the newest one not yet taken).
+    /// Subscribes to the camera until the returned guard drops. A loop that takes frame after
+    /// frame holds one; a single `next_frame` without one subscribes for that call.
+    pub fn watch_camera(&self) -> Result<CameraWatch, CellError> {
+        let mut c = self.camera.lock().unwrap_or_else(|e| e.into_inner());
+        if c.frames.is_none() {
+            // Only the newest frames matter to a controller; a slow one must not see stale ones.
+            let frames = self
+                .session
+                .declare_subscriber(self.camera_key.clone())
+                .with(RingChannel::new(1))
+                .wait()
+                .map_err(zerr)?;
+            c.frames = Some(Arc::new(frames));
+        }
+        c.watchers += 1;
+        Ok(CameraWatch {
+            camera: self.camera.clone(),
+        })
+    }
+
+    fn frames(&self) -> Option<Arc<Frames>> {
+        self.camera
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .frames
+            .clone()
+    }
+
+    /// The next frame to arrive (or the newest one not yet taken while the camera was
+    /// watched). Subscribing anew, a lockstep cell waiting for a command sends the frame of
+    /// now; a moving or realtime one its next.
     pub fn next_frame(&self, timeout: Duration) -> Result<Frame, CellError> {
+        let _watch = self.watch_camera()?;
+        let frames = self.frames().expect("watched above");
         let sample = self.sliced(
-            || self.frames.key_expr().to_string(),
+            || self.camera_key.clone(),
             timeout,
-            |t| self.frames.recv_timeout(t).map_err(zerr),
+            |t| frames.recv_timeout(t).map_err(zerr),
         )?;
         let meta: FrameMeta = sample
             .attachment()
@@ -262,7 +316,9 @@ impl Cell {
 
     /// Drops frames already received, so that the next one is taken after this call.
     pub fn skip_frames(&self) {
-        while let Ok(Some(_)) = self.frames.try_recv() {}
+        if let Some(frames) = self.frames() {
+            while let Ok(Some(_)) = frames.try_recv() {}
+        }
     }
 
     /// The newest robot state (waits for one if none arrived yet).
@@ -289,8 +345,14 @@ impl Cell {
 
     /// A state published after this call (for a cell whose clock runs on its own).
     pub fn fresh_state(&self, timeout: Duration) -> Result<State, CellError> {
-        while let Ok(Some(_)) = self.states.try_recv() {}
+        self.skip_states();
         self.state(timeout)
+    }
+
+    /// Drops states already received, so that the next one is taken after this call. Before
+    /// a lockstep command whose states are wanted: after it, they may be here already.
+    pub fn skip_states(&self) {
+        while let Ok(Some(_)) = self.states.try_recv() {}
     }
 
     /// Starts recording every state message (100 Hz) until the recorder is dropped; drain it

@@ -48,6 +48,17 @@ impl Kind {
 enum Inbox {
     Twist(Vec<u8>),
     Query(Kind, Query),
+    /// Whether anyone subscribes to the camera changed.
+    Watched,
+}
+
+/// How a lockstep wait for the controller's command ended.
+#[derive(PartialEq)]
+enum Woke {
+    Command,
+    /// Someone began to watch the camera: they get the frame of now, and the wait goes on.
+    Watched,
+    Timeout,
 }
 
 struct Node {
@@ -55,6 +66,11 @@ struct Node {
     session: zenoh::Session,
     keys: Keys,
     inbox: Receiver<Inbox>,
+    /// For the camera's matching listener (Inbox::Watched).
+    to_inbox: mpsc::Sender<Inbox>,
+    /// Whether any subscriber matches the camera's key: frames nobody receives are not
+    /// rendered (on llvmpipe a render is most of a lockstep frame's cost).
+    watched: Arc<AtomicBool>,
     clock: ClockMode,
     lockstep_timeout: Duration,
     camera: bool,
@@ -126,6 +142,8 @@ pub fn run(cell: CellConfig, opts: NodeOptions, shutdown: Arc<AtomicBool>) -> an
         session,
         keys,
         inbox,
+        to_inbox: tx,
+        watched: Arc::new(AtomicBool::new(false)),
         clock: opts.clock,
         lockstep_timeout: opts.lockstep_timeout,
         camera: true,
@@ -159,6 +177,21 @@ impl Node {
         };
         let frames_rt = frame_publisher(CongestionControl::Drop)?;
         let frames_ls = frame_publisher(CongestionControl::Block)?;
+        let (watched, wake) = (self.watched.clone(), self.to_inbox.clone());
+        frames_ls
+            .matching_listener()
+            .callback(move |m| {
+                watched.store(m.matching(), Ordering::SeqCst);
+                let _ = wake.send(Inbox::Watched);
+            })
+            .background()
+            .wait()
+            .map_err(|e| anyhow::anyhow!("{e}"))?;
+        let now = frames_ls
+            .matching_status()
+            .wait()
+            .map_err(|e| anyhow::anyhow!("{e}"))?;
+        self.watched.fetch_or(now.matching(), Ordering::SeqCst);
         let state = self
             .session
             .declare_publisher(self.keys.state())
@@ -167,26 +200,16 @@ impl Node {
             .map_err(|e| anyhow::anyhow!("{e}"))?;
         let mut events = Vec::new();
         while !shutdown.load(Ordering::Relaxed) {
-            if self.camera {
-                match self.sim.wrist_frame() {
-                    Ok((rgb, meta)) => match self.clock {
-                        ClockMode::Realtime => &frames_rt,
-                        ClockMode::Lockstep => &frames_ls,
-                    }
-                    .put(rgb)
-                    .attachment(encode(&meta))
-                    .wait()
-                    .map_err(|e| anyhow::anyhow!("{e}"))?,
-                    Err(e) => self.event(
-                        Level::Error,
-                        ErrorCode::Internal,
-                        format!("wrist render failed: {e:#}"),
-                    ),
-                }
-            }
+            let frames = match self.clock {
+                ClockMode::Realtime => &frames_rt,
+                ClockMode::Lockstep => &frames_ls,
+            };
+            self.publish_frame(frames)?;
             let lockstep = self.clock == ClockMode::Lockstep;
             if lockstep && self.camera && !self.sim.arm_busy() && !self.sim.gripper_busy() {
-                self.wait_for_command();
+                while self.wait_for_command() == Woke::Watched {
+                    self.publish_frame(&frames_ls)?;
+                }
             }
             self.drain();
             for _ in 0..self.steps_per_frame {
@@ -208,18 +231,42 @@ impl Node {
         Ok(())
     }
 
-    /// Lockstep: answer what comes until the controller's next command or the timeout.
-    fn wait_for_command(&mut self) {
+    /// The wrist frame of now, if the camera is on and anyone receives it.
+    fn publish_frame(&mut self, frames: &zenoh::pubsub::Publisher<'_>) -> anyhow::Result<()> {
+        if !self.camera || !self.watched.load(Ordering::SeqCst) {
+            return Ok(());
+        }
+        match self.sim.wrist_frame() {
+            Ok((rgb, meta)) => frames
+                .put(rgb)
+                .attachment(encode(&meta))
+                .wait()
+                .map_err(|e| anyhow::anyhow!("{e}")),
+            Err(e) => {
+                self.event(
+                    Level::Error,
+                    ErrorCode::Internal,
+                    format!("wrist render failed: {e:#}"),
+                );
+                Ok(())
+            }
+        }
+    }
+
+    /// Lockstep: answer what comes until the controller's next command or the timeout; a
+    /// new watcher of the camera interrupts the wait (its first frame is due now).
+    fn wait_for_command(&mut self) -> Woke {
         let deadline = Instant::now() + self.lockstep_timeout;
         loop {
             let left = deadline.saturating_duration_since(Instant::now());
             match self.inbox.recv_timeout(left) {
+                Ok(Inbox::Watched) if self.watched.load(Ordering::SeqCst) => return Woke::Watched,
                 Ok(msg) => {
                     if self.handle(msg) {
-                        return;
+                        return Woke::Command;
                     }
                 }
-                Err(RecvTimeoutError::Timeout | RecvTimeoutError::Disconnected) => return,
+                Err(RecvTimeoutError::Timeout | RecvTimeoutError::Disconnected) => return Woke::Timeout,
             }
         }
     }
@@ -325,6 +372,8 @@ impl Node {
                 }
                 kind.is_command()
             }
+            // Between frames the next frame is rendered for a new watcher anyway.
+            Inbox::Watched => false,
         }
     }
 

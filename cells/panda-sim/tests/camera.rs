@@ -160,3 +160,47 @@ fn ground_truth_follows_a_block_across_the_image() {
         }
     }
 }
+
+#[test]
+fn frames_nobody_receives_are_not_rendered_and_a_new_watcher_gets_the_frame_of_now() {
+    let sim = Sim::start("lockstep"); // waits up to 20 s for a command: a stall would show
+    let c = sim.client();
+    c.sim_reset(None, T).unwrap();
+    let t = std::time::Instant::now();
+    let first = c.next_frame(T).unwrap();
+    assert!(
+        t.elapsed().as_secs_f64() < 10.0,
+        "no frame of now for a new watcher"
+    );
+    let z = sim.cell.table.height + sim.cell.hover_height;
+    let away = Pose::top_down([0.50, 0.10, z], 0.3);
+    let done = c.move_to(away, None, T).unwrap();
+    assert!(done.duration_s > 0.5, "{done:?}");
+    // Nobody watched the move: of its frames (30 a second) at most the first was rendered,
+    // while the client's unsubscribing was on its way.
+    let after = c.next_frame(T).unwrap();
+    let between = after.meta.seq - first.meta.seq;
+    assert!(
+        between <= 2,
+        "{between} frames rendered: {:?} then {:?}",
+        first.meta,
+        after.meta
+    );
+    assert!(after.meta.stamp_ns >= done.stamp_ns, "{:?} {done:?}", after.meta);
+    let at = after.meta.ee_pose.xyz();
+    assert!(
+        (at[0] - 0.50).abs() < 2e-3 && (at[1] - 0.10).abs() < 2e-3,
+        "{at:?}"
+    );
+    // Watched, a move's frames are all there, one per camera period.
+    let watch = c.watch_camera().unwrap();
+    let back = c.move_to(Pose::top_down([0.42, -0.1, z], 0.0), None, T).unwrap();
+    let last = c.next_frame_after(back.stamp_ns, T).unwrap();
+    drop(watch);
+    let periods = (last.meta.stamp_ns - after.meta.stamp_ns) as f64 * 1e-9 * sim.cell.camera.rate_hz;
+    let rendered = (last.meta.seq - after.meta.seq) as f64;
+    assert!(
+        rendered >= periods - 2.0,
+        "{rendered} frames in {periods:.1} camera periods"
+    );
+}

@@ -314,6 +314,8 @@ fn run_loop(
     summary: &mut Summary,
     phases: &mut Vec<Phase>,
 ) -> anyhow::Result<Pose> {
+    // Frame after frame: subscribed for the whole loop, not per frame.
+    let _camera = ctx.cell.watch_camera()?;
     let mut frame = fresh_frame(ctx)?;
     let (t0, seq0, wall0) = (frame.meta.stamp_ns, frame.meta.seq, Instant::now());
     let start = frame.meta.ee_pose;
