@@ -58,12 +58,23 @@ pub struct Pick {
     pub reports_mb: f64,
 }
 
-/// How a quantity moved after the warm-up: its value then, the largest after, the last.
+/// How a quantity moved after the warm-up: its value then, the largest after, the last, and
+/// the medians of the first and the last third of the picks after it (a trend, where one
+/// pick's sample of a process's memory may land on a transient high).
 #[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
 pub struct Growth {
     pub after_warm_up: f64,
     pub max: f64,
     pub last: f64,
+    pub early: f64,
+    pub late: f64,
+}
+
+fn median(values: &[f64]) -> f64 {
+    let mut v = values.to_vec();
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    (v[(n - 1) / 2] + v[n / 2]) / 2.0
 }
 
 impl Growth {
@@ -71,16 +82,24 @@ impl Growth {
     fn of(values: &[f64], warm_up: usize) -> Option<Self> {
         let base = *values.get(warm_up.checked_sub(1)?)?;
         let after = &values[warm_up..];
+        let third = after.len().div_ceil(3);
         (!after.is_empty()).then(|| Self {
             after_warm_up: base,
             max: after.iter().copied().fold(base, f64::max),
             last: *after.last().unwrap_or(&base),
+            early: median(&after[..third]),
+            late: median(&after[after.len() - third..]),
         })
     }
 
     /// The largest value after the warm-up over the value after it, less one.
     pub fn ratio(&self) -> f64 {
         self.max / self.after_warm_up - 1.0
+    }
+
+    /// The last third's median over the first third's, less one: growth, not a high sample.
+    pub fn trend(&self) -> f64 {
+        self.late / self.early - 1.0
     }
 
     pub fn increase(&self) -> f64 {
@@ -205,4 +224,18 @@ pub fn plots(picks: &[Pick], dir: &Path) -> anyhow::Result<()> {
         0.0..top(&handles),
         &handles,
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Growth;
+
+    #[test]
+    fn a_transient_high_is_a_peak_not_a_trend_and_a_climb_is_both() {
+        let noisy = Growth::of(&[80.0, 79.0, 80.0, 87.0, 79.0, 80.0, 79.0, 81.0, 80.0, 80.0], 2).unwrap();
+        assert!(noisy.ratio() > 0.09 && noisy.trend().abs() < 0.02, "{noisy:?}");
+        let climb: Vec<f64> = (0..20).map(|i| 100.0 + 3.0 * i as f64).collect();
+        let g = Growth::of(&climb, 5).unwrap();
+        assert!(g.trend() > 0.2 && g.ratio() > 0.3, "{g:?}");
+    }
 }

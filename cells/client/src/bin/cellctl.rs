@@ -239,6 +239,8 @@ fn look_at(c: &Cell, cell: &CellConfig, block: &str, out: &std::path::Path) -> a
 }
 
 fn pace(c: &Cell, seconds: f64) -> anyhow::Result<()> {
+    // Subscribed throughout: a frame-by-frame rate, not one subscription a frame.
+    let _camera = c.watch_camera()?;
     let first = c.next_frame(T)?;
     let start = std::time::Instant::now();
     let mut last = first.meta.clone();
