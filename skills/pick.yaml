@@ -7,10 +7,10 @@ doc: >
   its colour).
 params:
   object: {type: object, doc: a taught and trained block}
-  plugin: {type: enum, values: [vision-grasp, template-match], default: vision-grasp}
+  plugin: {type: plugin, default: vision-grasp, doc: an installed plugin (cellhost plugin list)}
   timeout_s: {type: number, default: 20, min: 1, max: 600, unit: s, doc: how long the servo may take}
   lift_m: {type: number, default: 0.1, min: 0.02, max: 0.3, unit: m, doc: how far to lift the block once held}
-  config: {type: string, default: "", doc: "the plugin's settings, YAML (docs/plugins.md), e.g. '{rotation_max_deg: 0}' for no rotation search"}
+  config: {type: string, default: "", doc: "the plugin's settings, YAML, as its manifest's schema says (docs/plugins.md), e.g. '{rotation_max_deg: 0}' for no rotation search"}
 steps:
   - call: load_demo
     with: {object: "${object}"}

@@ -51,6 +51,8 @@ poses:                            # named tool poses, pointing straight down
   bin_right: {xyz: [0.45, -0.42, 0.15], yaw_deg: 0}
 
 plugins:                          # the sandbox of every vision plugin (docs/plugins.md)
+  # dir: plugins                  # the controller's plugin folder, relative to this file;
+                                  # absent: the host build's target/plugins
   memory_mb: 256                  # linear memory cap per instance
   step_budget_ms: 2000            # one step longer than this is cut off and the arm stopped; a
                                   # whole-frame search (a pick's first step, or after a loss)

@@ -25,7 +25,7 @@ pub const STALE_LOCKSTEP: Duration = Duration::from_secs(3);
 /// Settings of a run that are not in the program.
 #[derive(Debug, Clone)]
 pub struct RunOptions {
-    /// Where the plugins' `.wasm` files are.
+    /// The plugin folder (plugin_folder): its installed plugins are what servo steps name.
     pub plugins_dir: PathBuf,
     /// Train for this many iterations instead of the recipe's (quick runs, tests).
     pub train_iterations: Option<usize>,
@@ -97,9 +97,9 @@ impl Ctx {
         Ok(self.runtime.clone().expect("made above"))
     }
 
-    /// Where the component of `plugin` (`vision-grasp`) is.
-    pub fn plugin_path(&self, plugin: &str) -> PathBuf {
-        skill_lang::artifacts::plugin_file(&self.options.plugins_dir, plugin)
+    /// The installed plugin of that name (`vision-grasp`): its manifest and component.
+    pub fn plugin(&self, plugin: &str) -> Result<plugin_folder::Installed, plugin_folder::FolderError> {
+        plugin_folder::Folder::new(&self.options.plugins_dir).find(plugin)
     }
 
     /// Compiles `plugins` into the runtime's disk cache on a thread of its own while the
@@ -108,8 +108,8 @@ impl Ctx {
     pub fn warm_plugins(&mut self, plugins: impl IntoIterator<Item = String>) -> anyhow::Result<()> {
         let paths: Vec<PathBuf> = plugins
             .into_iter()
-            .map(|p| self.plugin_path(&p))
-            .filter(|p| p.exists())
+            .filter_map(|p| self.plugin(&p).ok())
+            .map(|i| i.wasm())
             .collect();
         if paths.is_empty() {
             return Ok(());

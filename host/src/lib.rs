@@ -6,12 +6,14 @@
 //! - [`prims`]: the native primitives (moves, gripper, teach, train, servo, simulator set-ups)
 //! - [`pendant`]: the terminal teach pendant; [`report`]: the run's report folder
 //! - [`ctx`]: what every primitive works with; [`schema`]: JSON Schemas for editors
+//! - [`plugin_cli`]: `cellhost plugin install|list|remove`, the controller's plugin folder
 
 pub mod ctx;
 pub mod eval;
 pub mod exec;
 pub mod layout;
 pub mod pendant;
+pub mod plugin_cli;
 pub mod prims;
 pub mod report;
 pub mod run;

@@ -34,7 +34,8 @@ enum Command {
         /// Look for demonstrations and models here instead of the program's workspace.
         #[arg(long)]
         workspace: Option<PathBuf>,
-        /// Where the plugins' .wasm files are (default: the build's wasm32-wasip2/release).
+        /// The plugin folder (default: the cell's `plugins.dir`, else the host build's
+        /// target/plugins).
         #[arg(long)]
         plugins: Option<PathBuf>,
     },
@@ -57,7 +58,8 @@ enum Command {
         /// Use this workspace (demos/, models/, reports/) instead of the program's.
         #[arg(long)]
         workspace: Option<PathBuf>,
-        /// Where the plugins' .wasm files are (default: the build's wasm32-wasip2/release).
+        /// The plugin folder (default: the cell's `plugins.dir`, else the host build's
+        /// target/plugins).
         #[arg(long)]
         plugins: Option<PathBuf>,
         /// Train for this many iterations instead of the recipe's (quick runs).
@@ -76,6 +78,11 @@ enum Command {
         #[command(subcommand)]
         what: cellhost::eval::cli::EvalCommand,
     },
+    /// The controller's plugins: install, list, remove (docs/plugins.md).
+    Plugin {
+        #[command(subcommand)]
+        what: cellhost::plugin_cli::PluginCommand,
+    },
     /// Write JSON Schemas for programs, skills and cell.yaml, for editors (see the README).
     Schema {
         /// Folder for program.schema.json, skill.schema.json, cell.schema.json.
@@ -87,6 +94,10 @@ enum Command {
         /// The cell whose objects and named poses values may name.
         #[arg(long, default_value = concat!(env!("CARGO_MANIFEST_DIR"), "/../cells/panda-blocks/cell.yaml"))]
         cell: PathBuf,
+        /// The plugin folder whose plugins steps may name (default: the cell's `plugins.dir`,
+        /// else the host build's).
+        #[arg(long)]
+        plugins: Option<PathBuf>,
     },
     /// Compile plugin components into a cache folder: what `run` starts as a child process on
     /// a cold cache (plugin_runtime::Runtime::compile_elsewhere).
@@ -107,12 +118,13 @@ fn default_skills() -> PathBuf {
         .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../skills"))
 }
 
-/// The plugins built by `cargo xtask setup`, next to this binary's build folder.
+/// The host build's plugin folder, `target/plugins` beside this binary's build folder:
+/// `cargo xtask setup` installs the shipped plugins there.
 fn default_plugins() -> PathBuf {
     std::env::current_exe()
         .ok()
-        .and_then(|e| Some(e.parent()?.parent()?.join("wasm32-wasip2/release")))
-        .unwrap_or_else(|| PathBuf::from("target/wasm32-wasip2/release"))
+        .and_then(|e| Some(e.parent()?.parent()?.join("plugins")))
+        .unwrap_or_else(|| PathBuf::from("target/plugins"))
 }
 
 fn skills_or_default(skills: Vec<PathBuf>) -> Vec<PathBuf> {
@@ -138,8 +150,17 @@ fn jog(cell: &std::path::Path, connect: &[String]) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn schema(out: &std::path::Path, skills: &[PathBuf], cell: &std::path::Path) -> anyhow::Result<()> {
+fn schema(
+    out: &std::path::Path,
+    skills: &[PathBuf],
+    cell: &std::path::Path,
+    plugins: Option<PathBuf>,
+) -> anyhow::Result<()> {
     let config = cell_config::CellConfig::load(cell)?;
+    let folder = plugins
+        .or_else(|| config.plugins.dir.clone())
+        .unwrap_or_else(default_plugins);
+    let installed = plugin_folder::Folder::new(folder).names();
     let mut report = skill_lang::diag::Report::default();
     let skills = skill_lang::load::load_skills(skills, &mut report);
     for d in &report.problems {
@@ -154,7 +175,11 @@ fn schema(out: &std::path::Path, skills: &[PathBuf], cell: &std::path::Path) -> 
         Some(&config),
     );
     let calls: Vec<_> = checker.callables.values().cloned().collect();
-    for p in cellhost::schema::write(out, &calls, &config)? {
+    let known = cellhost::schema::Known {
+        cell: &config,
+        plugins: &installed,
+    };
+    for p in cellhost::schema::write(out, &calls, &known)? {
         println!("{}", p.display());
     }
     Ok(())
@@ -166,7 +191,10 @@ fn main() -> ExitCode {
     // the servo's first inference with the arm out of its home pose.
     if !matches!(
         cli.command,
-        Command::Check { .. } | Command::Schema { .. } | Command::CompilePlugin { .. }
+        Command::Check { .. }
+            | Command::Schema { .. }
+            | Command::CompilePlugin { .. }
+            | Command::Plugin { .. }
     ) && let Err(e) = graspnet::isa::Isa::from_env()
     {
         eprintln!("cellhost: {e}; nothing was run");
@@ -179,10 +207,14 @@ fn main() -> ExitCode {
             workspace,
             plugins,
         } => {
+            use skill_lang::load::PluginsAt;
             let skills = skills_or_default(skills);
-            let plugins = plugins.unwrap_or_else(default_plugins);
-            let checked =
-                skill_lang::load::check_program_with(&program, &skills, workspace.as_deref(), Some(&plugins));
+            let default = default_plugins();
+            let at = match &plugins {
+                Some(p) => PluginsAt::Given(p),
+                None => PluginsAt::CellOr(&default),
+            };
+            let checked = skill_lang::load::check_program_with(&program, &skills, workspace.as_deref(), at);
             for d in &checked.report.problems {
                 eprintln!("{d}");
             }
@@ -226,8 +258,9 @@ fn main() -> ExitCode {
                 via_router,
                 keep_reports: keep_reports.map(|k| k as usize),
                 workspace,
+                plugins,
                 options: cellhost::ctx::RunOptions {
-                    plugins_dir: plugins.unwrap_or_else(default_plugins),
+                    plugins_dir: default_plugins(),
                     train_iterations,
                     // A cold cache is compiled by a child: the compiler's memory leaves
                     // with it (docs/benchmarks.md, the soak).
@@ -262,7 +295,19 @@ fn main() -> ExitCode {
                 ExitCode::from(3)
             }
         },
-        Command::Schema { out, skills, cell } => match schema(&out, &skills_or_default(skills), &cell) {
+        Command::Plugin { what } => match cellhost::plugin_cli::run(what, &default_plugins()) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => {
+                eprintln!("cellhost plugin: {e:#}");
+                ExitCode::from(1)
+            }
+        },
+        Command::Schema {
+            out,
+            skills,
+            cell,
+            plugins,
+        } => match schema(&out, &skills_or_default(skills), &cell, plugins) {
             Ok(()) => ExitCode::SUCCESS,
             Err(e) => {
                 eprintln!("cellhost schema: {e:#}");

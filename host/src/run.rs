@@ -24,6 +24,9 @@ pub struct RunArgs {
     /// Keep at most this many report folders, this run's included (None: all).
     pub keep_reports: Option<usize>,
     pub workspace: Option<PathBuf>,
+    /// The plugin folder given on the command line; None: the cell's (`plugins.dir`), else
+    /// `options.plugins_dir`.
+    pub plugins: Option<PathBuf>,
     pub options: RunOptions,
 }
 
@@ -100,13 +103,17 @@ fn servo_plugins(
         .collect()
 }
 
-pub fn run(args: RunArgs) -> anyhow::Result<Ended> {
-    let checked = skill_lang::load::check_program_with(
-        &args.program,
-        &args.skills,
-        args.workspace.as_deref(),
-        Some(&args.options.plugins_dir),
-    );
+pub fn run(mut args: RunArgs) -> anyhow::Result<Ended> {
+    use skill_lang::load::PluginsAt;
+    let plugins = match &args.plugins {
+        Some(dir) => PluginsAt::Given(dir),
+        None => PluginsAt::CellOr(&args.options.plugins_dir),
+    };
+    let checked =
+        skill_lang::load::check_program_with(&args.program, &args.skills, args.workspace.as_deref(), plugins);
+    if let Some(folder) = &checked.plugins {
+        args.options.plugins_dir = folder.dir.clone();
+    }
     for d in &checked.report.problems {
         eprintln!("{d}");
     }

@@ -70,6 +70,8 @@ enum TypeName {
     Pose,
     Object,
     Enum,
+    /// An installed plugin's name.
+    Plugin,
 }
 
 /// Replaced by the schema of a step (see `step_schema`).
@@ -81,8 +83,16 @@ fn reference() -> Value {
     json!({"type": "string", "pattern": "\\$\\{[^}]+\\}"})
 }
 
-fn value_schema(ty: &Type, cell: &cell_config::CellConfig) -> Value {
+/// What the values of a step may name: the cell's objects and poses, the installed plugins.
+pub struct Known<'a> {
+    pub cell: &'a cell_config::CellConfig,
+    /// Empty: the plugin folder is not known, any well-formed name.
+    pub plugins: &'a [String],
+}
+
+fn value_schema(ty: &Type, known: &Known) -> Value {
     let names = |v: Vec<String>| json!({"anyOf": [{"enum": v}, reference()]});
+    let cell = known.cell;
     match ty {
         Type::String => json!({"type": "string"}),
         Type::Number => json!({"anyOf": [{"type": "number"}, reference()]}),
@@ -90,6 +100,10 @@ fn value_schema(ty: &Type, cell: &cell_config::CellConfig) -> Value {
         Type::Bool => json!({"anyOf": [{"type": "boolean"}, reference()]}),
         Type::Object => names(cell.blocks.iter().map(|b| b.name.clone()).collect()),
         Type::Enum(v) => names(v.clone()),
+        Type::Plugin if known.plugins.is_empty() => {
+            json!({"type": "string", "pattern": "^[a-z][a-z0-9-]*$"})
+        }
+        Type::Plugin => names(known.plugins.to_vec()),
         Type::Pose => json!({"anyOf": [
             {"enum": cell.poses.keys().collect::<Vec<_>>()},
             reference(),
@@ -101,12 +115,12 @@ fn value_schema(ty: &Type, cell: &cell_config::CellConfig) -> Value {
     }
 }
 
-fn call_schema(sig: &Signature, cell: &cell_config::CellConfig) -> Value {
+fn call_schema(sig: &Signature, known: &Known) -> Value {
     let props: serde_json::Map<String, Value> = sig
         .params
         .iter()
         .map(|p: &Param| {
-            let mut s = value_schema(&p.ty, cell);
+            let mut s = value_schema(&p.ty, known);
             if let Some(r) = &p.range {
                 // The literal's branch: a `${...}` reference is checked by `cellhost check`.
                 let literal = &mut s["anyOf"][0];
@@ -154,8 +168,8 @@ fn call_schema(sig: &Signature, cell: &cell_config::CellConfig) -> Value {
 }
 
 /// A step: one of the known calls with its parameters.
-fn step_schema(calls: &[Signature], cell: &cell_config::CellConfig) -> Value {
-    json!({"oneOf": calls.iter().map(|s| call_schema(s, cell)).collect::<Vec<_>>()})
+fn step_schema(calls: &[Signature], known: &Known) -> Value {
+    json!({"oneOf": calls.iter().map(|s| call_schema(s, known)).collect::<Vec<_>>()})
 }
 
 fn with_steps(mut schema: Value, step: &Value) -> Value {
@@ -167,13 +181,9 @@ fn with_steps(mut schema: Value, step: &Value) -> Value {
 }
 
 /// Writes the three schemas into `out`; `calls` are the primitives and the known skills.
-pub fn write(
-    out: &Path,
-    calls: &[Signature],
-    cell: &cell_config::CellConfig,
-) -> anyhow::Result<Vec<std::path::PathBuf>> {
+pub fn write(out: &Path, calls: &[Signature], known: &Known) -> anyhow::Result<Vec<std::path::PathBuf>> {
     std::fs::create_dir_all(out)?;
-    let step = step_schema(calls, cell);
+    let step = step_schema(calls, known);
     let files = [
         (
             "program.schema.json",

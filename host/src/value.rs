@@ -121,7 +121,7 @@ pub fn eval(node: &Node, ty: &Type, scope: &Scope, cell: &CellConfig) -> Result<
 pub fn literal(text: &str, ty: &Type, cell: &CellConfig) -> Result<Value, String> {
     let bad = || format!("expected {}, found `{text}`", ty.name());
     Ok(match ty {
-        Type::String | Type::Enum(_) => Value::Str(text.to_string()),
+        Type::String | Type::Enum(_) | Type::Plugin => Value::Str(text.to_string()),
         Type::Number => Value::Num(text.parse().map_err(|_| bad())?),
         Type::Integer => Value::Int(text.parse().map_err(|_| bad())?),
         Type::Bool => Value::Bool(text.parse().map_err(|_| bad())?),

@@ -288,6 +288,25 @@ impl Workspace {
     }
 }
 
+/// `cellhost plugin install` of `manifest` and the built component `wasm` (a file of
+/// target/wasm32-wasip2/release) into the plugin folder `folder`.
+pub fn install_plugin(folder: &Path, manifest: &str, wasm: &str) {
+    let out = Command::new(bin("cellhost"))
+        .args(["plugin", "install"])
+        .arg(root().join(manifest))
+        .arg("--wasm")
+        .arg(root().join("target/wasm32-wasip2/release").join(wasm))
+        .arg("--plugins")
+        .arg(folder)
+        .output()
+        .expect("cellhost plugin install runs");
+    assert!(
+        out.status.success(),
+        "installing {manifest}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
 /// `cellhost run <program> --connect <sim>` with more arguments.
 pub fn cellhost_run(program: &Path, sim: &Sim, extra: &[&str]) -> Command {
     let mut c = Command::new(bin("cellhost"));

@@ -221,18 +221,20 @@ fn a_plugin_that_fails_mid_servo_stops_the_arm_and_fails_the_step() {
     let sim = Sim::start("lockstep");
     let ws = Workspace::new();
     ws.teach(&sim, "teal_pentagon");
-    // A plugin that misbehaves on request, in the place of the template matcher.
+    // A plugin that misbehaves on request, installed under its own name.
     let plugins = ws.path().join("plugins");
-    std::fs::create_dir_all(&plugins).unwrap();
-    let misbehave = root().join("target/wasm32-wasip2/release/misbehave.wasm");
-    std::fs::copy(&misbehave, plugins.join("template_match.wasm")).expect("misbehave.wasm is built");
+    e2e::install_plugin(
+        &plugins,
+        "plugins/testing/misbehave/plugin.yaml",
+        "misbehave.wasm",
+    );
     let plugins = plugins.display().to_string();
     // A servo step with the plugin misbehaving as `mode` asks (`more`: further settings of the
     // step): the step fails. Its log.
     let failed_servo = |mode: &str, more: &str| {
         let program = ws.program(
             &format!("servo-{mode}"),
-            &format!("  - {{call: servo, with: {{object: teal_pentagon, plugin: template-match, config: {mode}{more}}}}}\n"),
+            &format!("  - {{call: servo, with: {{object: teal_pentagon, plugin: misbehave, config: {mode}{more}}}}}\n"),
         );
         let done = run(cellhost_run(&program, &sim, &["--plugins", &plugins]));
         assert_eq!(done.status.code(), Some(3), "{mode}:\n{}", done.log);
@@ -246,7 +248,7 @@ fn a_plugin_that_fails_mid_servo_stops_the_arm_and_fails_the_step() {
         let log = failed_servo(mode, "");
         assert!(
             log.contains("the plugin failed, arm stopped")
-                && log.contains("template_match")
+                && log.contains("misbehave")
                 && log.to_lowercase().contains(reason),
             "{mode}: the log does not name the plugin and `{reason}`:\n{log}"
         );

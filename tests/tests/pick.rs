@@ -1,7 +1,7 @@
 //! Teach -> train -> pick in the simulated cell, in lockstep, judged by the simulator's ground
 //! truth: every block taught (as a cell is set up: each model learns the others as
 //! negatives), three trained and picked, two of them a look-alike pair placed next to each
-//! other; the plugin hot-swapped during the last pick's servo phase. Then one block trained
+//! other; the plugin installed anew during the last pick's servo phase, which takes it over. Then one block trained
 //! and picked in the realtime clock, where perception's latency counts: every camera frame is
 //! used once the target is tracked.
 
@@ -17,13 +17,15 @@ fn taught_blocks_are_picked_wherever_they_lie_even_next_to_their_look_alike() {
     let sim = Sim::start("lockstep");
     let c = sim.client();
     let ws = Workspace::new();
-    // The plugins come from a folder of their own, so that this test can replace one.
-    let plugins = ws.path().join("plugins");
-    std::fs::create_dir_all(&plugins).unwrap();
+    // The plugins come from a folder of their own, so that this test can install a new
+    // version of one while it runs.
+    let plugins = plugin_folder::Folder::new(ws.path().join("plugins"));
+    let manifest = root().join("plugins/vision-grasp/plugin.yaml");
     let wasm = root().join("target/wasm32-wasip2/release/vision_grasp.wasm");
-    let swapped = plugins.join("vision_grasp.wasm");
-    std::fs::copy(&wasm, &swapped).expect("the vision-grasp plugin is built (cargo xtask setup)");
-    let plugins_arg = plugins.display().to_string();
+    plugins
+        .install(&manifest, &wasm)
+        .expect("the vision-grasp plugin is built (cargo xtask setup)");
+    let plugins_arg = plugins.dir.display().to_string();
 
     let mut steps = String::new();
     for b in &sim.cell.blocks {
@@ -62,9 +64,9 @@ fn taught_blocks_are_picked_wherever_they_lie_even_next_to_their_look_alike() {
         let hot_swap = i == BLOCKS.len() - 1;
         let cmd = cellhost_run(&program, &sim, &["--plugins", &plugins_arg]);
         let done = watch(cmd, |line| {
-            // The plugin is loaded and the loop starts: put a new build in its place.
+            // The plugin is loaded and the loop starts: install a new version over it.
             if hot_swap && line.contains("ready in") {
-                std::fs::copy(&wasm, &swapped).unwrap();
+                plugins.install(&manifest, &wasm).unwrap();
             }
         });
         assert!(done.status.success(), "picking {b} failed:\n{}", done.log);

@@ -304,6 +304,11 @@ fn freeze(root: &Path, dir: &Path) -> anyhow::Result<PathBuf> {
             copy(&path, &partial.join("wasm32-wasip2/release"))?;
         }
     }
+    // The host build's plugin folder, where the frozen cellhost looks (beside debug/).
+    sh(Command::new("cp")
+        .arg("-a")
+        .arg(root.join("target/plugins"))
+        .arg(partial.join("plugins")))?;
     for source in ["skills", CELL_DIR] {
         let to = partial.join(source);
         std::fs::create_dir_all(to.parent().context("a parent")?)?;

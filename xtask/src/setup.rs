@@ -3,7 +3,8 @@
 //! - libmujoco.so from the `mujoco` wheel on PyPI, at the version mujoco-rs wraps, in .deps/mujoco/lib
 //! - the wasm32-wasip2 rustup target (plugins)
 //! - a Python venv in .venv with the interop tools of xtask/requirements.txt
-//! - the vision plugins, built as wasm components (target/wasm32-wasip2/release/*.wasm)
+//! - the vision plugins, built as wasm components (target/wasm32-wasip2/release/*.wasm), and
+//!   the shipped ones installed in the host build's plugin folder (target/plugins)
 
 use crate::util::{locked_version, output, sh};
 use anyhow::{Context, bail};
@@ -15,7 +16,48 @@ pub fn run(root: &Path) -> anyhow::Result<()> {
     mujoco(root)?;
     rust_target(TARGET)?;
     venv(root)?;
-    plugins()
+    plugins()?;
+    install_shipped(root)
+}
+
+/// The plugins a controller ships with, by crate folder (plugins/<it>/plugin.yaml names the
+/// plugin as its folder is named).
+pub const SHIPPED: [&str; 2] = ["vision-grasp", "template-match"];
+
+/// Installs the shipped plugins into target/plugins as `cellhost plugin install` lays a
+/// plugin folder out (host/plugin-folder): `<name>/plugin.yaml` beside `<name>/<name>.wasm`,
+/// each replaced by a rename so that a running servo never reads half a file. A plain copy:
+/// xtask builds before cellhost does, and the suite checks these manifests and components.
+fn install_shipped(root: &Path) -> anyhow::Result<()> {
+    let folder = root.join("target/plugins");
+    println!("setup: installing the shipped plugins in {}", folder.display());
+    for name in SHIPPED {
+        let dir = folder.join(name);
+        fs::create_dir_all(&dir)?;
+        let wasm = root
+            .join("target")
+            .join(TARGET)
+            .join("release")
+            .join(format!("{}.wasm", name.replace('-', "_")));
+        let files = [
+            (
+                root.join("plugins").join(name).join("plugin.yaml"),
+                dir.join("plugin.yaml"),
+            ),
+            (wasm, dir.join(format!("{name}.wasm"))),
+        ];
+        for (from, to) in files {
+            let same =
+                fs::read(&to).ok() == Some(fs::read(&from).with_context(|| format!("{}", from.display()))?);
+            if same {
+                continue;
+            }
+            let part = dir.join(".installing");
+            fs::copy(&from, &part).with_context(|| format!("{}: cannot install", from.display()))?;
+            fs::rename(&part, &to)?;
+        }
+    }
+    Ok(())
 }
 
 /// The plugin crates: the shipped plugins and the misbehaving ones the sandbox tests load.

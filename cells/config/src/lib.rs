@@ -46,6 +46,9 @@ impl CellConfig {
         if let Some(sim) = &mut cell.sim {
             sim.scene = dir.join(&sim.scene);
         }
+        if let Some(plugins) = &mut cell.plugins.dir {
+            *plugins = dir.join(&*plugins);
+        }
         cell.source = path.to_path_buf();
         Ok(cell)
     }

@@ -129,9 +129,13 @@ pub struct Limits {
 }
 
 /// The sandbox of a vision plugin (docs/plugins.md).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct PluginLimits {
+    /// The controller's plugin folder (`cellhost plugin install` puts plugins there),
+    /// relative to this file; absent: the host build's own, `target/plugins`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub dir: Option<PathBuf>,
     /// Cap on a plugin instance's linear memory, MiB.
     pub memory_mb: u32,
     /// Longest one `step` (or `activation`) may run before it is cut off, ms.
@@ -143,6 +147,7 @@ pub struct PluginLimits {
 impl Default for PluginLimits {
     fn default() -> Self {
         Self {
+            dir: None,
             memory_mb: 256,
             step_budget_ms: 100,
             configure_budget_ms: 10_000,

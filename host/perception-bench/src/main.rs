@@ -239,7 +239,7 @@ fn hot_swap(limits: Limits, onnx: &[u8], frame: &Frame, target: &Path) -> anyhow
     std::fs::write(&model, onnx)?;
     let source = Source {
         wasm,
-        model: model.clone(),
+        model: Some(model.clone()),
         config: "confidence_floor: 0".into(),
     };
     let mut hot = HotPlugin::start(runtime, source, limits)?;

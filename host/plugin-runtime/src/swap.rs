@@ -18,11 +18,12 @@ use std::sync::mpsc::{Receiver, RecvTimeoutError, Sender, channel};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
-/// What a plugin is made from: the component, the model file handed to configure, settings.
+/// What a plugin is made from: the component, the file handed to configure as its model
+/// (None: no bytes, for a plugin that needs none), settings.
 #[derive(Debug, Clone)]
 pub struct Source {
     pub wasm: PathBuf,
-    pub model: PathBuf,
+    pub model: Option<PathBuf>,
     pub config: String,
 }
 
@@ -49,10 +50,13 @@ const SETTLE: Duration = Duration::from_millis(100);
 
 fn build(runtime: &Runtime, source: &Source, limits: Limits) -> Result<Plugin, PluginError> {
     let loaded = runtime.load(&source.wasm)?;
-    let model = std::fs::read(&source.model).map_err(|e| PluginError::Read {
-        path: source.model.display().to_string(),
-        source: e,
-    })?;
+    let model = match &source.model {
+        None => vec![],
+        Some(m) => std::fs::read(m).map_err(|e| PluginError::Read {
+            path: m.display().to_string(),
+            source: e,
+        })?,
+    };
     runtime.instantiate(&loaded, limits, &model, &source.config)
 }
 
@@ -61,7 +65,17 @@ impl HotPlugin {
     pub fn start(runtime: Arc<Runtime>, source: Source, limits: Limits) -> Result<Self, PluginError> {
         let current = build(&runtime, &source, limits)?;
         let (changed_tx, changed) = channel();
-        let watched = [source.wasm.clone(), source.model.clone()];
+        let watched: Vec<PathBuf> = [Some(&source.wasm), source.model.as_ref()]
+            .into_iter()
+            .flatten()
+            .cloned()
+            .collect();
+        // Folders, not files: a file replaced by a rename is a new file the old watch misses.
+        let dirs: std::collections::BTreeSet<PathBuf> = watched
+            .iter()
+            .filter_map(|p| p.parent())
+            .map(Path::to_path_buf)
+            .collect();
         let mut watcher = notify::recommended_watcher(move |event: notify::Result<notify::Event>| {
             // Writes, creations, renames and removals; not reads (a rebuild reads the files).
             if let Ok(event) = event
@@ -75,8 +89,7 @@ impl HotPlugin {
             }
         })
         .map_err(|e| watch_error(&source.wasm, e))?;
-        // Folders, not files: a file replaced by a rename is a new file the old watch misses.
-        for dir in [&source.wasm, &source.model].iter().filter_map(|p| p.parent()) {
+        for dir in &dirs {
             watcher
                 .watch(dir, RecursiveMode::NonRecursive)
                 .map_err(|e| watch_error(dir, e))?;

@@ -31,7 +31,7 @@ fn swapping(name: &str, mode: &str) -> Swapping {
     let runtime = Arc::new(Runtime::new(None).unwrap());
     let source = Source {
         wasm: wasm.clone(),
-        model: model.clone(),
+        model: Some(model.clone()),
         config: mode.into(),
     };
     let hot = HotPlugin::start(runtime, source, limits()).unwrap();

@@ -2,11 +2,12 @@
 //! the workspace, or come after a step that makes it. Checked by walking the program's calls
 //! through the skills they use, with the object names the program gives.
 
-use crate::diag::Report;
+use crate::diag::{Report, unknown_hint};
 use crate::primitives::{self, Signature};
 use crate::skill::SkillDef;
 use crate::syntax::Step;
 use marked_yaml::Span;
+use plugin_folder::{Folder, FolderError, Needs};
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
@@ -41,16 +42,18 @@ impl Artifact {
     }
 }
 
-/// What a primitive reads and writes, given its arguments (object names are all that matter).
-fn effects(primitive: &str, args: &BTreeMap<String, String>) -> (Vec<Artifact>, Vec<Artifact>) {
+/// What a primitive reads and writes, given its arguments (object names are all that matter)
+/// and what the servo's plugin needs (None: not known, nothing checked).
+fn effects(primitive: &str, plugin_needs: Option<Needs>) -> (Vec<Artifact>, Vec<Artifact>) {
     use Artifact::*;
     match primitive {
         "record_demo" => (vec![], vec![Demo]),
         "load_demo" => (vec![Demo], vec![]),
         "train_model" => (vec![Demo], vec![Model]),
-        "servo" => match args.get("plugin").map(String::as_str) {
-            Some("template-match") => (vec![Demo], vec![]),
-            _ => (vec![Model], vec![]),
+        "servo" => match plugin_needs {
+            Some(Needs::Demo) => (vec![Demo], vec![]),
+            Some(Needs::Model) => (vec![Model], vec![]),
+            Some(Needs::Nothing) | None => (vec![], vec![]),
         },
         _ => (vec![], vec![]),
     }
@@ -156,64 +159,106 @@ fn expand(
     }
 }
 
-/// Where a plugin named `plugin` in a program (`vision-grasp`) is installed: its component,
-/// `<plugins>/vision_grasp.wasm` (cargo names a crate's component with underscores).
-pub fn plugin_file(plugins: &Path, plugin: &str) -> PathBuf {
-    plugins.join(format!("{}.wasm", plugin.replace('-', "_")))
+/// Where a value of `call` is best reported: where the program wrote it, else at the
+/// program's step, saying which skill's parameter or default carried it there.
+fn at_program<'a>(call: &'a Call, arg: &str) -> (&'a Span, String) {
+    let source = |s: &Span| s.start().map(|m| m.source());
+    match call.written.get(arg) {
+        Some(w) if source(&w.at) == source(&call.at) => (&w.at, String::new()),
+        Some(Written { through: Some(t), .. }) => (&call.at, format!(" ({t})")),
+        _ => (&call.at, String::new()),
+    }
 }
 
-/// Reports every servo step whose plugin's component is not in `plugins`: refused before the
-/// run rather than failed at the servo, with the arm already out at its pre-grasp pose.
-fn check_plugins(calls: &[Call], plugins: &Path, report: &mut Report) {
+/// Checks every servo step's plugin against the plugin folder: installed, a manifest this
+/// host runs, its settings as its schema says. Refused before the run rather than failed at
+/// the servo, with the arm already out at its pre-grasp pose. Returns what each installed
+/// plugin needs.
+fn check_plugins(calls: &[Call], folder: &Folder, report: &mut Report) -> BTreeMap<String, Needs> {
+    let mut needs = BTreeMap::new();
     let mut told = BTreeSet::new();
     for call in calls.iter().filter(|c| c.primitive == "servo") {
         let Some(plugin) = call.args.get("plugin") else {
             continue;
         };
-        let file = plugin_file(plugins, plugin);
-        if !file.exists() && told.insert(plugin.clone()) {
-            // At the program's own text: the value where the program wrote it, else the step
-            // whose skill's default it is.
-            let written = call.written.get("plugin");
-            let source = |s: &Span| s.start().map(|m| m.source());
-            let (at, via) = match written {
-                Some(w) if source(&w.at) == source(&call.at) => (&w.at, String::new()),
-                Some(Written { through: Some(t), .. }) => (&call.at, format!(" ({t})")),
-                _ => (&call.at, String::new()),
+        let (at, via) = at_program(call, "plugin");
+        let installed = match folder.find(plugin) {
+            Ok(i) => i,
+            Err(e) => {
+                if told.insert(plugin.clone()) {
+                    let (message, hint) = match &e {
+                        FolderError::NotInstalled { installed, .. } => (
+                            format!("the plugin `{plugin}`{via} is not installed in {}", folder.dir.display()),
+                            match unknown_hint(plugin, installed.iter().map(String::as_str)) {
+                                Some(h) if h.starts_with("did you mean") => h,
+                                _ => "install it: `cellhost plugin install <its plugin.yaml> --wasm <its .wasm>`, or name the folder that holds it with --plugins or cell.yaml's `plugins.dir` (in the source tree, `cargo xtask setup` installs the shipped plugins)".into(),
+                            },
+                        ),
+                        _ => (
+                            format!("the plugin `{plugin}`{via} cannot be used: {e}"),
+                            format!("reinstall it (`cellhost plugin install`), or `cellhost plugin remove {plugin}`"),
+                        ),
+                    };
+                    report.at(at, message, Some(hint));
+                }
+                continue;
+            }
+        };
+        needs.insert(plugin.clone(), installed.manifest.needs);
+        // Settings the program (or a skill's default) wrote; a `${...}` result is not known
+        // before the run, and the plugin's configure judges it then.
+        let Some(config) = call.args.get("config") else {
+            continue;
+        };
+        if let Err(problems) = installed.manifest.check_config(config) {
+            let (at, via) = at_program(call, "config");
+            let settings = installed.manifest.settings();
+            let hint = match settings.is_empty() {
+                true => format!("its schema: {}", installed.manifest.path.display()),
+                false => format!(
+                    "its settings: {} ({})",
+                    settings.join(", "),
+                    installed.manifest.path.display()
+                ),
             };
-            report.at(
-                at,
-                format!("the plugin `{plugin}`{via} is not installed: {} is missing", file.display()),
-                Some(format!(
-                    "install its component there, or give the folder that holds {} with --plugins (in the source tree, `cargo xtask setup` builds the shipped plugins)",
-                    file.file_name().map_or_else(String::new, |f| f.to_string_lossy().into_owned())
-                )),
-            );
+            for p in problems {
+                report.at(
+                    at,
+                    format!(
+                        "the settings{via} of plugin `{plugin}` {}: {p}",
+                        installed.manifest.version
+                    ),
+                    Some(hint.clone()),
+                );
+            }
         }
     }
+    needs
 }
 
 /// Reports every step of `steps` (a program's) that needs a file neither in `workspace` nor
-/// made by an earlier step, and, where `plugins` is given, every plugin not installed there.
-/// Objects outside `objects` (the cell's) are left to the checker's own report.
+/// made by an earlier step, and, where the plugin folder is given, every servo step whose
+/// plugin is not installed there or whose settings its schema refuses. Objects outside
+/// `objects` (the cell's) are left to the checker's own report.
 pub fn check(
     steps: &[Step],
     skills: &[SkillDef],
     objects: &[String],
-    (workspace, plugins): (&Path, Option<&Path>),
+    (workspace, plugins): (&Path, Option<&Folder>),
     report: &mut Report,
 ) {
     let calls = primitive_calls(steps, skills);
-    if let Some(plugins) = plugins {
-        check_plugins(&calls, plugins, report);
-    }
+    let needs = plugins
+        .map(|f| check_plugins(&calls, f, report))
+        .unwrap_or_default();
     let mut made = BTreeSet::new();
     for call in calls {
         let Some(object) = call.args.get("object").filter(|o| objects.contains(o)) else {
             continue;
         };
-        let (needs, makes) = effects(&call.primitive, &call.args);
-        for a in needs {
+        let plugin_needs = call.args.get("plugin").and_then(|p| needs.get(p)).copied();
+        let (wants, makes) = effects(&call.primitive, plugin_needs);
+        for a in wants {
             let known = made.contains(&(a, object.clone())) || a.path(workspace, object).exists();
             if !known {
                 report.at(

@@ -15,6 +15,19 @@ pub struct Checked {
     pub program: Option<ProgramDef>,
     pub skills: Vec<SkillDef>,
     pub cell: Option<cell_config::CellConfig>,
+    /// The plugin folder the servo steps were checked against (PluginsAt).
+    pub plugins: Option<plugin_folder::Folder>,
+}
+
+/// Which plugin folder a program's servo steps are checked against.
+#[derive(Debug, Clone, Copy)]
+pub enum PluginsAt<'a> {
+    /// None: any well-formed plugin name passes, and what it needs is not checked.
+    Unchecked,
+    /// This folder (`--plugins`), whatever the cell says.
+    Given(&'a Path),
+    /// The cell's (`plugins.dir` in cell.yaml), else this one (the host build's).
+    CellOr(&'a Path),
 }
 
 /// Reads a YAML file into nodes stamped with its id in `report`.
@@ -100,16 +113,16 @@ pub fn check_program(path: &Path, skill_dirs: &[PathBuf]) -> Checked {
 
 /// As [`check_program`], with the workspace folder given instead of the program's own.
 pub fn check_program_in(path: &Path, skill_dirs: &[PathBuf], workspace: Option<&Path>) -> Checked {
-    check_program_with(path, skill_dirs, workspace, None)
+    check_program_with(path, skill_dirs, workspace, PluginsAt::Unchecked)
 }
 
 /// As [`check_program_in`], and every plugin the program's servo steps name must be installed
-/// in `plugins` (crate::artifacts::plugin_file).
+/// in the plugin folder `plugins` says, with settings its manifest's schema accepts.
 pub fn check_program_with(
     path: &Path,
     skill_dirs: &[PathBuf],
     workspace: Option<&Path>,
-    plugins: Option<&Path>,
+    plugins: PluginsAt,
 ) -> Checked {
     let mut report = Report::default();
     let Some(program) = parse_file(path, &mut report).and_then(|n| program::parse(&n, &mut report)) else {
@@ -118,6 +131,7 @@ pub fn check_program_with(
             program: None,
             skills: vec![],
             cell: None,
+            plugins: None,
         };
     };
     let base = path.parent().unwrap_or(Path::new("."));
@@ -144,11 +158,21 @@ pub fn check_program_with(
     let primitives = primitives.into_iter().map(|p| (p.name.clone(), p)).collect();
     crate::ranges::check(&program.steps, &skills, &primitives, &mut report);
     let workspace = workspace.map_or_else(|| base.join(workspace_of(&program)), Path::to_path_buf);
+    let folder = match plugins {
+        PluginsAt::Unchecked => None,
+        PluginsAt::Given(dir) => Some(dir.to_path_buf()),
+        PluginsAt::CellOr(dir) => Some(
+            cell.as_ref()
+                .and_then(|c| c.plugins.dir.clone())
+                .unwrap_or_else(|| dir.to_path_buf()),
+        ),
+    }
+    .map(plugin_folder::Folder::new);
     crate::artifacts::check(
         &program.steps,
         &skills,
         &objects,
-        (&workspace, plugins),
+        (&workspace, folder.as_ref()),
         &mut report,
     );
     Checked {
@@ -156,6 +180,7 @@ pub fn check_program_with(
         program: Some(program),
         skills,
         cell,
+        plugins: folder,
     }
 }
 

@@ -15,12 +15,16 @@ pub enum Type {
     Object,
     /// One of the listed words.
     Enum(Vec<String>),
+    /// The name of an installed plugin (docs/plugins.md).
+    Plugin,
     /// A primitive's result: named fields, reached as `${bound.field}`.
     Record(Vec<(String, Type)>),
 }
 
 /// The type names a skill's parameter may have.
-pub const TYPE_NAMES: [&str; 7] = ["string", "number", "integer", "bool", "pose", "object", "enum"];
+pub const TYPE_NAMES: [&str; 8] = [
+    "string", "number", "integer", "bool", "pose", "object", "enum", "plugin",
+];
 
 impl Type {
     pub fn from_name(name: &str, values: Vec<String>) -> Option<Type> {
@@ -32,6 +36,7 @@ impl Type {
             "pose" => Type::Pose,
             "object" => Type::Object,
             "enum" => Type::Enum(values),
+            "plugin" => Type::Plugin,
             _ => return None,
         })
     }
@@ -45,6 +50,7 @@ impl Type {
             Type::Pose => "pose".into(),
             Type::Object => "object".into(),
             Type::Enum(v) => format!("one of [{}]", v.join(", ")),
+            Type::Plugin => "a plugin's name".into(),
             Type::Record(_) => "a step's result".into(),
         }
     }
@@ -54,7 +60,7 @@ impl Type {
         match (self, want) {
             (a, b) if a == b => true,
             (Type::Integer, Type::Number) => true,
-            (Type::Object | Type::Enum(_), Type::String) => true,
+            (Type::Object | Type::Enum(_) | Type::Plugin, Type::String) => true,
             (Type::Enum(have), Type::Enum(allowed)) => have.iter().all(|v| allowed.contains(v)),
             _ => false,
         }
@@ -144,6 +150,16 @@ pub fn check_literal(node: &Node, want: &Type, names: &CellNames, report: &mut R
             ),
             None => bad(report, None),
         },
+        // Whether it is installed is the plugin folder's to say (crate::artifacts), at the
+        // program's step: a skill's default names a plugin the controller may lack.
+        Type::Plugin => {
+            if !text.is_some_and(plugin_folder::valid_name) {
+                bad(
+                    report,
+                    Some("a plugin's name: lowercase letters, digits and dashes".into()),
+                );
+            }
+        }
         Type::Pose => check_pose(node, names, report),
         Type::Record(_) => bad(report, Some("a result can only be passed as ${name}".into())),
     }

@@ -2,7 +2,7 @@
 //! (tests/invalid/) gives exactly the problems its `# expect:` lines name, at those positions;
 //! a step that needs a demonstration or model finds it on disk or after the step that makes it.
 
-use skill_lang::load::{check_program, check_program_in};
+use skill_lang::load::{PluginsAt, check_program, check_program_in, check_program_with};
 use std::path::{Path, PathBuf};
 
 const BLOCKS: [&str; 10] = [
@@ -33,8 +33,23 @@ fn workspace(name: &str, objects: &[&str]) -> PathBuf {
     dir
 }
 
+/// A plugin folder holding the shipped plugins' manifests, each with a stand-in component
+/// (the checker reads manifests, never components).
+fn installed(ws: &Path) -> PathBuf {
+    let folder = plugin_folder::Folder::new(ws.join("plugins"));
+    let fake = ws.join("component.wasm");
+    std::fs::write(&fake, b"\0asm\x0d\0\x01\0").unwrap();
+    for p in ["vision-grasp", "template-match"] {
+        folder
+            .install(&root().join("plugins").join(p).join("plugin.yaml"), &fake)
+            .unwrap();
+    }
+    folder.dir
+}
+
 fn problems(p: &Path, ws: Option<&Path>) -> Vec<String> {
-    check_program_in(p, &shipped_skills(), ws)
+    let plugins = installed(ws.unwrap());
+    check_program_with(p, &shipped_skills(), ws, PluginsAt::Given(&plugins))
         .report
         .problems
         .iter()
@@ -119,7 +134,9 @@ fn every_invalid_program_gives_the_problems_it_expects() {
         assert!(!expected.is_empty(), "{} expects nothing", f.display());
         // Every block taught and trained but the pink star.
         let others: Vec<&str> = BLOCKS.iter().copied().filter(|b| *b != "pink_star").collect();
-        let checked = check_program_in(&f, &shipped_skills(), Some(&workspace("corpus", &others)));
+        let ws = workspace("corpus", &others);
+        let plugins = installed(&ws);
+        let checked = check_program_with(&f, &shipped_skills(), Some(&ws), PluginsAt::Given(&plugins));
         // Positions relative to the file: "line:column: message".
         let got: Vec<String> = checked
             .report
@@ -197,14 +214,13 @@ fn a_plugin_that_is_not_installed_is_refused_where_it_is_named() {
     std::fs::write(
         &program,
         format!(
-            "program: servo\ncell: {}\nsteps:\n  - {{call: pick, with: {{object: red_cube, plugin: template-match}}}}\n  - {{call: pick, with: {{object: blue_cylinder}}}}\n",
+            "program: servo\ncell: {}\nsteps:\n  - {{call: pick, with: {{object: red_cube, plugin: template-matcher}}}}\n  - {{call: pick, with: {{object: blue_cylinder}}}}\n",
             root().join("cells/panda-blocks/cell.yaml").display()
         ),
     )
     .unwrap();
     let check = |plugins: &Path| -> Vec<String> {
-        let checked =
-            skill_lang::load::check_program_with(&program, &shipped_skills(), Some(&ws), Some(plugins));
+        let checked = check_program_with(&program, &shipped_skills(), Some(&ws), PluginsAt::Given(plugins));
         checked.report.problems.iter().map(|d| d.to_string()).collect()
     };
     let empty = ws.join("no-plugins");
@@ -213,12 +229,9 @@ fn a_plugin_that_is_not_installed_is_refused_where_it_is_named() {
     assert_eq!(got.len(), 2, "{got:#?}");
     // Written in the program: there; the pick skill's default: in the skill, from the program.
     assert!(
-        got[0].contains("servo.yaml:4:") && got[0].contains("the plugin `template-match` is not installed"),
-        "{}",
-        got[0]
-    );
-    assert!(
-        got[0].contains("template_match.wasm") && got[0].contains("--plugins"),
+        got[0].contains("servo.yaml:4:")
+            && got[0].contains("the plugin `template-matcher` is not installed in")
+            && got[0].contains("cellhost plugin install"),
         "{}",
         got[0]
     );
@@ -228,8 +241,71 @@ fn a_plugin_that_is_not_installed_is_refused_where_it_is_named() {
         "{}",
         got[1]
     );
-    for f in ["template_match.wasm", "vision_grasp.wasm"] {
-        std::fs::write(empty.join(f), "").unwrap();
-    }
-    assert!(check(&empty).is_empty(), "{:#?}", check(&empty));
+    // Installed: a name close to the one written is offered.
+    let plugins = installed(&ws);
+    let got = check(&plugins);
+    assert_eq!(got.len(), 1, "{got:#?}");
+    assert!(got[0].contains("did you mean `template-match`"), "{}", got[0]);
+}
+
+#[test]
+fn any_installed_plugin_may_be_named_and_needs_what_its_manifest_says() {
+    // A workspace with no demonstrations and no models: a plugin that needs nothing runs
+    // there; one that needs a model or a demonstration does not.
+    let ws = workspace("third-party", &[]);
+    let plugins = installed(&ws);
+    let mine = ws.join("mine");
+    std::fs::create_dir_all(&mine).unwrap();
+    std::fs::write(
+        mine.join("plugin.yaml"),
+        "name: colour-centroid\nversion: 1.0.0\nworld: cellhost:vision/vision-plugin@0.2.0\nneeds: nothing\nconfig: {type: object, properties: {hue_deg: {type: number, minimum: 0, maximum: 360}}, additionalProperties: false}\n",
+    )
+    .unwrap();
+    plugin_folder::Folder::new(&plugins)
+        .install(&mine.join("plugin.yaml"), &ws.join("component.wasm"))
+        .unwrap();
+    let servo = |plugin: &str, config: &str| -> Vec<String> {
+        let program = ws.join(format!("servo-{plugin}.yaml"));
+        std::fs::write(
+            &program,
+            format!(
+                "program: servo\ncell: {}\nsteps:\n  - {{call: servo, with: {{object: red_cube, plugin: {plugin}, config: \"{config}\"}}}}\n",
+                root().join("cells/panda-blocks/cell.yaml").display()
+            ),
+        )
+        .unwrap();
+        let checked = check_program_with(&program, &shipped_skills(), Some(&ws), PluginsAt::Given(&plugins));
+        checked.report.problems.iter().map(|d| d.to_string()).collect()
+    };
+    assert_eq!(servo("colour-centroid", "{hue_deg: 10}"), Vec::<String>::new());
+    let got = servo("vision-grasp", "");
+    assert!(
+        got.len() == 1 && got[0].contains("needs the trained model of `red_cube`"),
+        "{got:#?}"
+    );
+    let got = servo("template-match", "");
+    assert!(
+        got.len() == 1 && got[0].contains("needs the demonstration of `red_cube`"),
+        "{got:#?}"
+    );
+    // Settings its schema refuses: at the step's `config`, with what it takes.
+    let got = servo("colour-centroid", "{hue_deg: 400, sat: 1}");
+    assert_eq!(got.len(), 2, "{got:#?}");
+    assert!(
+        got.iter()
+            .all(|p| p.contains(":4:") && p.contains("of plugin `colour-centroid` 1.0.0")),
+        "{got:#?}"
+    );
+    assert!(got.iter().any(|p| p.contains("hue_deg: 400")), "{got:#?}");
+    assert!(got.iter().any(|p| p.contains("sat")), "{got:#?}");
+    assert!(
+        got.iter().all(|p| p.contains("its settings: hue_deg")),
+        "{got:#?}"
+    );
+    // A name no plugin could have is a type error wherever it is written.
+    let got = servo("Vision_Grasp", "");
+    assert!(
+        got.iter().any(|p| p.contains("expected a plugin's name")),
+        "{got:#?}"
+    );
 }

@@ -10,9 +10,9 @@ use cell_config::CellConfig;
 use cell_protocol::{ClockMode, ClockRequest, Pose, Twist};
 use graspnet::map::Peak;
 use graspnet::plot::{Grid, overlay_grid};
+use plugin_folder::Needs;
 use plugin_runtime::{Action, HotPlugin, Limits, Source, SwapEvent};
 use serde::Serialize;
-use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 /// Proportional gains, 1/s: the share of the remaining error closed per second.
@@ -175,26 +175,26 @@ fn plugin_frame(f: &Frame, half_turned: bool) -> plugin_runtime::Frame {
     }
 }
 
-/// The component and the model it is configured with.
+/// The component and what it is configured with: the file its manifest says it needs.
 fn source(ctx: &Ctx, plugin: &str, object: &str, config: &str) -> anyhow::Result<Source> {
-    let wasm = ctx.plugin_path(plugin);
-    anyhow::ensure!(
-        wasm.exists(),
-        // The check refuses a program whose plugin is missing; this is one removed since.
-        "the plugin `{plugin}` is not installed: {} is missing (was it removed during the run?)",
-        wasm.display()
-    );
-    let model: PathBuf = match plugin {
-        "template-match" => ctx.demo_dir(object).join("frame.png"),
-        _ => ctx.models_dir().join(format!("{object}.onnx")),
+    // The check refused a program whose plugin was not installed; this is one removed since.
+    let installed = ctx
+        .plugin(plugin)
+        .map_err(|e| anyhow::anyhow!("{e} (was it removed during the run?)"))?;
+    let model = match installed.manifest.needs {
+        Needs::Demo => Some(ctx.demo_dir(object).join("frame.png")),
+        Needs::Model => Some(ctx.models_dir().join(format!("{object}.onnx"))),
+        Needs::Nothing => None,
     };
-    anyhow::ensure!(
-        model.exists(),
-        "{} is missing (teach and train {object} first)",
-        model.display()
-    );
+    if let Some(m) = &model {
+        anyhow::ensure!(
+            m.exists(),
+            "{} is missing (teach and train {object} first)",
+            m.display()
+        );
+    }
     Ok(Source {
-        wasm,
+        wasm: installed.wasm(),
         model,
         config: config.to_string(),
     })

@@ -1,0 +1,132 @@
+//! `cellhost plugin install|list|remove`: the controller's plugin folder (plugin_folder).
+//! The folder is `--plugins`, else the cell's (`plugins.dir` in the cell.yaml given with
+//! `--cell`), else the host build's (`target/plugins`, where `cargo xtask setup` installs the
+//! shipped plugins).
+
+use anyhow::Context;
+use plugin_folder::{Folder, Needs};
+use std::path::{Path, PathBuf};
+
+#[derive(clap::Subcommand)]
+pub enum PluginCommand {
+    /// Install a plugin, or a new version of one (a servo step running it takes the new one
+    /// over between two ticks): its manifest is checked, and that its component implements
+    /// the world the manifest names.
+    Install {
+        /// The plugin's manifest, plugin.yaml (docs/plugins.md).
+        manifest: PathBuf,
+        /// Its component: cargo builds it as target/wasm32-wasip2/release/<crate>.wasm.
+        #[arg(long)]
+        wasm: PathBuf,
+        #[command(flatten)]
+        at: At,
+    },
+    /// The installed plugins: name, version, what a step needs for it, its settings.
+    List {
+        #[command(flatten)]
+        at: At,
+    },
+    /// Remove an installed plugin (a servo step running it keeps its instance).
+    Remove {
+        name: String,
+        #[command(flatten)]
+        at: At,
+    },
+}
+
+/// Which plugin folder.
+#[derive(clap::Args)]
+pub struct At {
+    /// The plugin folder (default: the cell's `plugins.dir`, else the host build's).
+    #[arg(long)]
+    plugins: Option<PathBuf>,
+    /// The cell whose `plugins.dir` it is.
+    #[arg(long)]
+    cell: Option<PathBuf>,
+}
+
+impl At {
+    fn folder(&self, default: &Path) -> anyhow::Result<Folder> {
+        if let Some(p) = &self.plugins {
+            return Ok(Folder::new(p));
+        }
+        let from_cell = match &self.cell {
+            Some(c) => cell_config::CellConfig::load(c)?.plugins.dir,
+            None => None,
+        };
+        Ok(Folder::new(from_cell.unwrap_or_else(|| default.to_path_buf())))
+    }
+}
+
+pub fn needs(n: Needs) -> &'static str {
+    match n {
+        Needs::Model => "a model per object (models/<object>.onnx)",
+        Needs::Demo => "a demonstration per object (demos/<object>/frame.png)",
+        Needs::Nothing => "nothing",
+    }
+}
+
+/// Runs the command; `default` is the host build's plugin folder.
+pub fn run(command: PluginCommand, default: &Path) -> anyhow::Result<()> {
+    match command {
+        PluginCommand::Install { manifest, wasm, at } => {
+            let folder = at.folder(default)?;
+            let m = plugin_folder::Manifest::read(&manifest)?;
+            eprintln!(
+                "checking that {} implements {} (compiling it: seconds, up to half a minute on 2 cores)",
+                wasm.display(),
+                m.world
+            );
+            plugin_runtime::Runtime::new(None)?
+                .load(&wasm)
+                .with_context(|| format!("{} is not installed", m.name))?;
+            let done = folder.install(&manifest, &wasm)?;
+            let i = &done.installed;
+            match done.replaced {
+                Some(old) => println!(
+                    "{} {} installed in {} (was {old})",
+                    i.name(),
+                    i.manifest.version,
+                    folder.dir.display()
+                ),
+                None => println!(
+                    "{} {} installed in {}",
+                    i.name(),
+                    i.manifest.version,
+                    folder.dir.display()
+                ),
+            }
+        }
+        PluginCommand::List { at } => {
+            let folder = at.folder(default)?;
+            let all = folder.list();
+            if all.is_empty() {
+                println!("no plugins are installed in {}", folder.dir.display());
+            }
+            for p in all {
+                match p {
+                    Ok(i) => {
+                        let m = &i.manifest;
+                        println!("{} {}: {}", m.name, m.version, m.description);
+                        println!("    world {}; needs {}", m.world, needs(m.needs));
+                        let settings = m.settings();
+                        if !settings.is_empty() {
+                            println!("    settings: {}", settings.join(", "));
+                        }
+                    }
+                    Err(e) => println!("(broken) {e}"),
+                }
+            }
+        }
+        PluginCommand::Remove { name, at } => {
+            let folder = at.folder(default)?;
+            let version = folder.remove(&name)?;
+            println!(
+                "{name} {} removed from {}",
+                version.as_deref().unwrap_or("(unreadable manifest)"),
+                folder.dir.display()
+            );
+        }
+    }
+    Ok(())
+}
