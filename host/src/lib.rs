@@ -6,7 +6,7 @@
 //! - [`prims`]: the native primitives (moves, gripper, teach, train, servo, simulator set-ups)
 //! - [`pendant`]: the terminal teach pendant; [`report`]: the run's report folder
 //! - [`ctx`]: what every primitive works with; [`schema`]: JSON Schemas for editors
-//! - [`plugin_cli`]: `cellhost plugin install|list|remove`, the controller's plugin folder
+//! - [`plugin_cli`]: `cellhost plugin new|check|install|list|remove`; [`plugin_new`]: the skeleton
 
 pub mod ctx;
 pub mod eval;
@@ -14,6 +14,7 @@ pub mod exec;
 pub mod layout;
 pub mod pendant;
 pub mod plugin_cli;
+pub mod plugin_new;
 pub mod prims;
 pub mod report;
 pub mod run;

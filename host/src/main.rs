@@ -118,9 +118,13 @@ fn default_skills() -> PathBuf {
         .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../skills"))
 }
 
-/// The host build's plugin folder, `target/plugins` beside this binary's build folder:
-/// `cargo xtask setup` installs the shipped plugins there.
+/// The plugin folder when neither `--plugins` nor the cell names one: `CELLHOST_PLUGINS`
+/// where it is set (an installed controller's), else the host build's, `target/plugins`
+/// beside this binary's build folder, where `cargo xtask setup` installs the shipped plugins.
 fn default_plugins() -> PathBuf {
+    if let Some(dir) = std::env::var_os("CELLHOST_PLUGINS") {
+        return PathBuf::from(dir);
+    }
     std::env::current_exe()
         .ok()
         .and_then(|e| Some(e.parent()?.parent()?.join("plugins")))

@@ -1,4 +1,5 @@
-//! `cellhost plugin install|list|remove`: the controller's plugin folder (plugin_folder).
+//! `cellhost plugin new|check|install|list|remove`: a plugin to start from, and the
+//! controller's plugin folder (plugin_folder).
 //! The folder is `--plugins`, else the cell's (`plugins.dir` in the cell.yaml given with
 //! `--cell`), else the host build's (`target/plugins`, where `cargo xtask setup` installs the
 //! shipped plugins).
@@ -9,6 +10,22 @@ use std::path::{Path, PathBuf};
 
 #[derive(clap::Subcommand)]
 pub enum PluginCommand {
+    /// Write a working plugin to start from: Cargo.toml, plugin.yaml, the WIT contract and a
+    /// src/lib.rs that finds the taught object by its colour (docs/plugins.md).
+    New {
+        /// The plugin's name: lowercase letters, digits and dashes.
+        name: String,
+        /// Where (default: a folder of its name here); must not exist or be empty.
+        #[arg(long)]
+        dir: Option<PathBuf>,
+    },
+    /// Check a plugin as install would, without installing it: its manifest, and that its
+    /// component implements the world the manifest names.
+    Check {
+        manifest: PathBuf,
+        #[arg(long)]
+        wasm: PathBuf,
+    },
     /// Install a plugin, or a new version of one (a servo step running it takes the new one
     /// over between two ticks): its manifest is checked, and that its component implements
     /// the world the manifest names.
@@ -66,20 +83,54 @@ pub fn needs(n: Needs) -> &'static str {
     }
 }
 
+/// The manifest, checked, once the component is known to implement its world.
+fn checked(manifest: &Path, wasm: &Path) -> anyhow::Result<plugin_folder::Manifest> {
+    let m = plugin_folder::Manifest::read(manifest)?;
+    anyhow::ensure!(
+        wasm.is_file(),
+        "{}: no such file (build the plugin first: cargo build --release --target wasm32-wasip2)",
+        wasm.display()
+    );
+    eprintln!(
+        "checking that {} implements {} (compiling it: seconds, up to half a minute on 2 cores)",
+        wasm.display(),
+        m.world
+    );
+    plugin_runtime::Runtime::new(None)?
+        .load(wasm)
+        .with_context(|| format!("{} {} cannot run here", m.name, m.version))?;
+    Ok(m)
+}
+
 /// Runs the command; `default` is the host build's plugin folder.
 pub fn run(command: PluginCommand, default: &Path) -> anyhow::Result<()> {
     match command {
+        PluginCommand::New { name, dir } => {
+            let dir = dir.unwrap_or_else(|| PathBuf::from(&name));
+            crate::plugin_new::write(&name, &dir)?;
+            println!(
+                "{name}: written to {}. Build it, check it and install it:",
+                dir.display()
+            );
+            println!("  cd {}", dir.display());
+            println!("  cargo build --release --target wasm32-wasip2");
+            let wasm = format!("target/wasm32-wasip2/release/{}.wasm", name.replace('-', "_"));
+            println!("  cellhost plugin check plugin.yaml --wasm {wasm}");
+            println!("  cellhost plugin install plugin.yaml --wasm {wasm}");
+        }
+        PluginCommand::Check { manifest, wasm } => {
+            let m = checked(&manifest, &wasm).with_context(|| "it would not be installed".to_string())?;
+            println!(
+                "{} {}: ok ({}; needs {})",
+                m.name,
+                m.version,
+                m.world,
+                needs(m.needs)
+            );
+        }
         PluginCommand::Install { manifest, wasm, at } => {
             let folder = at.folder(default)?;
-            let m = plugin_folder::Manifest::read(&manifest)?;
-            eprintln!(
-                "checking that {} implements {} (compiling it: seconds, up to half a minute on 2 cores)",
-                wasm.display(),
-                m.world
-            );
-            plugin_runtime::Runtime::new(None)?
-                .load(&wasm)
-                .with_context(|| format!("{} is not installed", m.name))?;
+            checked(&manifest, &wasm).with_context(|| "it is not installed".to_string())?;
             let done = folder.install(&manifest, &wasm)?;
             let i = &done.installed;
             match done.replaced {

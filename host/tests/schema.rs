@@ -63,6 +63,13 @@ fn the_shipped_files_validate_and_mistakes_do_not() {
     )
     .unwrap();
     assert!(program.is_valid(&in_range));
+    for installed in ["vision-grasp", "template-match"] {
+        let v: Value = serde_yaml::from_str(&format!(
+            "program: p\ncell: c.yaml\nsteps:\n  - {{call: pick, with: {{object: red_cube, plugin: {installed}}}}}\n"
+        ))
+        .unwrap();
+        assert!(program.is_valid(&v), "{installed} is installed");
+    }
     for bad in [
         "program: p\ncell: c.yaml\nsteps:\n  - {call: pikc, with: {object: red_cube}}\n",
         "program: p\ncell: c.yaml\nsteps:\n  - {call: pick, with: {objekt: red_cube}}\n",
@@ -74,6 +81,8 @@ fn the_shipped_files_validate_and_mistakes_do_not() {
         "program: p\ncell: c.yaml\nsteps:\n  - {call: wait, with: {seconds: -1}}\n",
         "program: p\ncell: c.yaml\nsteps:\n  - {call: move_to, with: {pose: home, speed: 3}}\n",
         "program: p\ncell: c.yaml\nstpes: []\n",
+        // A plugin the host build's folder (cargo xtask setup) does not hold.
+        "program: p\ncell: c.yaml\nsteps:\n  - {call: pick, with: {object: red_cube, plugin: vision-grap}}\n",
     ] {
         let v: Value = serde_yaml::from_str(bad).unwrap();
         assert!(!program.is_valid(&v), "accepted:\n{bad}");
