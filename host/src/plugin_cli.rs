@@ -96,9 +96,17 @@ fn checked(manifest: &Path, wasm: &Path) -> anyhow::Result<plugin_folder::Manife
         wasm.display(),
         m.world
     );
-    plugin_runtime::Runtime::new(None)?
+    let loaded = plugin_runtime::Runtime::new(None)?
         .load(wasm)
         .with_context(|| format!("{} {} cannot run here", m.name, m.version))?;
+    anyhow::ensure!(
+        loaded.world == m.world,
+        "{}: `world`: it says {} but {} implements {}; write that world there",
+        manifest.display(),
+        m.world,
+        wasm.display(),
+        loaded.world
+    );
     Ok(m)
 }
 

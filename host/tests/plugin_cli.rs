@@ -121,6 +121,11 @@ fn a_third_party_plugin_is_installed_named_configured_and_removed() {
 }
 
 #[test]
+fn the_folder_and_the_runtime_know_the_same_worlds() {
+    assert_eq!(plugin_folder::WORLDS, plugin_runtime::WORLDS);
+}
+
+#[test]
 fn what_cannot_run_here_is_not_installed() {
     let tmp = tempfile::tempdir().unwrap();
     let plugins = tmp.path().join("plugins");
@@ -143,7 +148,8 @@ fn what_cannot_run_here_is_not_installed() {
     ]);
     assert_eq!(out.status.code(), Some(1), "{}", text(&out));
     assert!(
-        text(&out).contains("wrong-world is not installed"),
+        text(&out).contains("it is not installed: wrong-world 0.1.0 cannot run here")
+            && text(&out).contains("implements none of the worlds this host runs"),
         "{}",
         text(&out)
     );
@@ -165,10 +171,35 @@ fn what_cannot_run_here_is_not_installed() {
     ]);
     assert_eq!(out.status.code(), Some(1), "{}", text(&out));
     let said = text(&out);
+    assert!(!plugins.join("old").exists());
     assert!(
         said.contains(&mine.display().to_string())
             && said.contains("`world`")
-            && said.contains("build the plugin against cellhost:vision/vision-plugin@0.2.0"),
+            && said.contains("build the plugin against cellhost:vision/vision-plugin@0.3.0"),
         "{said}"
     );
+    // A manifest that names another world than its component implements (misbehave is
+    // built against 0.2.0).
+    std::fs::write(
+        &mine,
+        "name: misnamed\nversion: 0.1.0\nworld: cellhost:vision/vision-plugin@0.3.0\nneeds: nothing\n",
+    )
+    .unwrap();
+    let out = cellhost(&[
+        "plugin",
+        "install",
+        mine.to_str().unwrap(),
+        "--wasm",
+        &built("misbehave.wasm"),
+        "--plugins",
+        plugins_arg,
+    ]);
+    assert_eq!(out.status.code(), Some(1), "{}", text(&out));
+    assert!(
+        text(&out).contains("`world`: it says cellhost:vision/vision-plugin@0.3.0 but")
+            && text(&out).contains("implements cellhost:vision/vision-plugin@0.2.0"),
+        "{}",
+        text(&out)
+    );
+    assert!(!plugins.join("misnamed").exists());
 }

@@ -2,7 +2,7 @@
 name: template-match
 version: 0.2.0
 description: A classical baseline, normalised cross-correlation with the demonstration frame, coarse to fine.
-world: cellhost:vision/vision-plugin@0.2.0
+world: cellhost:vision/vision-plugin@0.3.0
 needs: demo                        # demos/<object>/frame.png, made by the teach skill
 config:
   type: object

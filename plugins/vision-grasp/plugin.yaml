@@ -3,7 +3,7 @@
 name: vision-grasp
 version: 0.2.0
 description: GraspNet, the one-shot grasp network trained by the train skill; the host's inference where it can run the model, tract inside the sandbox otherwise.
-world: cellhost:vision/vision-plugin@0.2.0
+world: cellhost:vision/vision-plugin@0.3.0
 needs: model                       # models/<object>.onnx, made by the train skill
 config:                            # a step's `config`, e.g. '{rotation_max_deg: 0}'
   type: object

@@ -216,7 +216,7 @@ fn main() -> anyhow::Result<()> {
         report(
             &format!(
                 "{name} step in wasmtime, {how} ({} rotations)",
-                a.rotations_deg.len()
+                a.search.map_or(1, |s| s.rotations_deg.len())
             ),
             timing.repeated(RUNS, || {
                 p.step(&frame).unwrap();

@@ -5,9 +5,13 @@ use crate::error::ManifestError;
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 
-/// The worlds this host runs (plugins/wit). A manifest naming another is refused at install
-/// and at the check, before its component is ever compiled.
-pub const WORLDS: &[&str] = &["cellhost:vision/vision-plugin@0.2.0"];
+/// The worlds this host runs: the current contract (plugins/wit) first, then the earlier ones
+/// the host adapts (plugins/wit-0.2.0). A manifest naming another is refused at install and
+/// at the check, before its component is ever compiled.
+pub const WORLDS: &[&str] = &[
+    "cellhost:vision/vision-plugin@0.3.0",
+    "cellhost:vision/vision-plugin@0.2.0",
+];
 
 /// What a servo step hands the plugin's `configure` as its model, by the step's object.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]

@@ -41,15 +41,20 @@ fn the_shipped_manifests_are_valid_and_named_as_their_crates() {
 }
 
 #[test]
-fn the_world_a_manifest_may_name_is_the_wit_files() {
-    let wit = std::fs::read_to_string(plugins().join("wit/vision.wit")).unwrap();
-    let package = wit
-        .lines()
-        .find_map(|l| l.strip_prefix("package ")?.strip_suffix(';'))
-        .unwrap();
-    let (name, version) = package.split_once('@').unwrap();
-    assert!(wit.contains("world vision-plugin {"));
-    assert_eq!(WORLDS, [format!("{name}/vision-plugin@{version}").as_str()]);
+fn the_worlds_a_manifest_may_name_are_the_wit_files() {
+    let world = |dir: &str| {
+        let wit = std::fs::read_to_string(plugins().join(dir).join("vision.wit")).unwrap();
+        let package = wit
+            .lines()
+            .find_map(|l| l.strip_prefix("package ")?.strip_suffix(';'))
+            .unwrap()
+            .to_string();
+        let (name, version) = package.split_once('@').unwrap();
+        assert!(wit.contains("world vision-plugin {"));
+        format!("{name}/vision-plugin@{version}")
+    };
+    // The current contract first, then the earlier one the host adapts.
+    assert_eq!(WORLDS, [world("wit"), world("wit-0.2.0")]);
 }
 
 #[test]
@@ -57,7 +62,7 @@ fn a_bad_manifest_names_its_file_field_and_fix() {
     let tmp = tempfile::tempdir().unwrap();
     let cases = [
         (
-            MINE.replace("0.2.0", "0.1.0"),
+            MINE.replace("0.3.0", "0.1.0"),
             "`world`",
             "cellhost:vision/vision-plugin@0.2.0",
         ),

@@ -25,18 +25,17 @@ pub fn action(a: &Action, frame: &Frame) -> Result<(), String> {
     if !(0.0..=1.0).contains(&a.score) {
         return Err(format!("score {} is not in 0..1", a.score));
     }
-    if a.rotations_deg.iter().any(|r| !r.is_finite()) {
-        return Err("rotations-deg holds a non-finite angle".into());
-    }
-    if a.seen && a.rotation_index as usize >= a.rotations_deg.len() {
-        return Err(format!(
-            "rotation-index {} but only {} rotations",
-            a.rotation_index,
-            a.rotations_deg.len()
-        ));
-    }
-    if a.aligned && !a.seen {
-        return Err("aligned but not seen".into());
+    if let Some(search) = &a.search {
+        if search.rotations_deg.iter().any(|r| !r.is_finite()) {
+            return Err("search.rotations-deg holds a non-finite angle".into());
+        }
+        if a.seen && search.winner as usize >= search.rotations_deg.len() {
+            return Err(format!(
+                "search.winner {} but only {} rotations",
+                search.winner,
+                search.rotations_deg.len()
+            ));
+        }
     }
     Ok(())
 }

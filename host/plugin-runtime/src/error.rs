@@ -6,7 +6,10 @@ pub enum PluginError {
     Read { path: String, source: std::io::Error },
     #[error("plugin {path}: not a valid component: {message}")]
     Compile { path: String, message: String },
-    #[error("plugin {path}: does not implement cellhost:vision/vision-plugin@0.2.0: {message}")]
+    #[error(
+        "plugin {path}: implements none of the worlds this host runs ({}): {message}",
+        crate::WORLDS.join(", ")
+    )]
     WrongWorld { path: String, message: String },
     #[error("plugin {plugin}: {call} ran over its {budget:?} budget and was cut off")]
     OverBudget {

@@ -1,4 +1,5 @@
-//! The host side of the vision-plugin contract (plugins/wit/vision.wit).
+//! The host side of the vision-plugin contract (plugins/wit/vision.wit), and of its earlier
+//! versions, adapted to it ([`v0_2`]).
 //!
 //! One [`Runtime`] (a wasmtime Engine with epoch interruption, and a ticker) compiles plugin
 //! components, caching the compiled code on disk; each [`Plugin`] is one instance in its own
@@ -16,6 +17,7 @@ mod plugin;
 mod runtime;
 mod state;
 mod swap;
+pub mod v0_2;
 
 pub use error::PluginError;
 pub use log::{LogSink, level_name};
@@ -28,3 +30,11 @@ wasmtime::component::bindgen!({
     world: "vision-plugin",
     with: { "cellhost:vision/inference.model": native_graspnet::Model },
 });
+
+pub use cellhost::vision::types::RotationSearch;
+
+/// The world of the current contract; a component of an earlier one's ([`WORLDS`]) is adapted.
+pub const WORLD: &str = "cellhost:vision/vision-plugin@0.3.0";
+
+/// Every world this host runs, the current one first.
+pub const WORLDS: [&str; 2] = [WORLD, v0_2::WORLD];

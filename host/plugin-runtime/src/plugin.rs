@@ -3,18 +3,24 @@
 use crate::check;
 use crate::error::PluginError;
 use crate::log::LogSink;
-use crate::runtime::{Limits, Loaded, TICK};
+use crate::runtime::{Limits, Loaded, Pre, TICK};
 use crate::state::State;
-use crate::{Action, Frame, Heatmap, VisionPlugin};
+use crate::{Action, Frame, Heatmap, VisionPlugin, v0_2};
 use std::time::Duration;
 use wasmtime::{Engine, Store, Trap};
 
 pub struct Plugin {
     name: String,
     store: Store<State>,
-    bindings: VisionPlugin,
+    bindings: Bindings,
     limits: Limits,
     spent: bool,
+}
+
+/// An instance's exports, of the world its component implements.
+enum Bindings {
+    Current(VisionPlugin),
+    V0_2(v0_2::VisionPlugin),
 }
 
 impl Plugin {
@@ -29,7 +35,11 @@ impl Plugin {
         let mut store = Store::new(engine, state);
         store.limiter(|s| &mut s.limiter);
         store.set_epoch_deadline(ticks(limits.configure_budget));
-        let bindings = match loaded.pre.instantiate(&mut store) {
+        let instantiated = match &loaded.pre {
+            Pre::Current(pre) => pre.instantiate(&mut store).map(Bindings::Current),
+            Pre::V0_2(pre) => pre.instantiate(&mut store).map(Bindings::V0_2),
+        };
+        let bindings = match instantiated {
             Ok(b) => b,
             Err(e) => {
                 return Err(classify(
@@ -49,7 +59,10 @@ impl Plugin {
             spent: false,
         };
         let budget = limits.configure_budget;
-        plugin.call("configure", budget, |b, s| b.call_configure(s, model, config))?;
+        plugin.call("configure", budget, |b, s| match b {
+            Bindings::Current(b) => b.call_configure(s, model, config),
+            Bindings::V0_2(b) => b.call_configure(s, model, config),
+        })?;
         Ok(plugin)
     }
 
@@ -59,14 +72,18 @@ impl Plugin {
 
     /// One control tick. The action is checked (finite, in range) before it is returned.
     pub fn step(&mut self, frame: &Frame) -> Result<Action, PluginError> {
-        let action = self.call("step", self.limits.call_budget, |b, s| b.call_step(s, frame))?;
+        let action = self.call("step", self.limits.call_budget, |b, s| match b {
+            Bindings::Current(b) => b.call_step(s, frame),
+            Bindings::V0_2(b) => Ok(b.call_step(s, &v0_2::frame(frame))?.map(v0_2::action)),
+        })?;
         check::action(&action, frame).map_err(|message| self.garbage("step", message))?;
         Ok(action)
     }
 
     pub fn activation(&mut self, frame: &Frame) -> Result<Heatmap, PluginError> {
-        let map = self.call("activation", self.limits.call_budget, |b, s| {
-            b.call_activation(s, frame)
+        let map = self.call("activation", self.limits.call_budget, |b, s| match b {
+            Bindings::Current(b) => b.call_activation(s, frame),
+            Bindings::V0_2(b) => Ok(b.call_activation(s, &v0_2::frame(frame))?.map(v0_2::heatmap)),
         })?;
         check::heatmap(&map).map_err(|message| self.garbage("activation", message))?;
         Ok(map)
@@ -85,7 +102,7 @@ impl Plugin {
         &mut self,
         call: &'static str,
         budget: Duration,
-        f: impl FnOnce(&VisionPlugin, &mut Store<State>) -> wasmtime::Result<Result<R, String>>,
+        f: impl FnOnce(&Bindings, &mut Store<State>) -> wasmtime::Result<Result<R, String>>,
     ) -> Result<R, PluginError> {
         if self.spent {
             return Err(PluginError::Spent {

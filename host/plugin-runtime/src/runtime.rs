@@ -4,7 +4,7 @@ use crate::error::PluginError;
 use crate::log::LogSink;
 use crate::plugin::Plugin;
 use crate::state::State;
-use crate::{VisionPlugin, VisionPluginPre, cache};
+use crate::{VisionPlugin, VisionPluginPre, cache, v0_2};
 use std::collections::HashMap;
 use std::ffi::OsString;
 use std::path::{Path, PathBuf};
@@ -41,7 +41,10 @@ impl Default for Limits {
 
 pub struct Runtime {
     engine: Engine,
+    /// The current world's imports, and 0.2.0's: a world's bare `log` import has one name
+    /// in every version, so each version has a linker of its own.
     linker: Linker<State>,
+    linker_v0_2: Linker<State>,
     cache_dir: Option<PathBuf>,
     /// A program that compiles into the disk cache (`compile_elsewhere`).
     compiler: Option<(PathBuf, Vec<OsString>)>,
@@ -57,10 +60,19 @@ pub struct Runtime {
 pub struct Loaded {
     pub name: String,
     pub path: PathBuf,
-    pub(crate) pre: VisionPluginPre<State>,
+    /// The world it implements (one of crate::WORLDS).
+    pub world: &'static str,
+    pub(crate) pre: Pre,
     /// Whether the compiled code was already there (the disk cache, or an earlier load of the
     /// same bytes by this runtime), not compiled for this load.
     pub from_cache: bool,
+}
+
+/// Instantiation, ready, of a component of one world or another.
+#[derive(Clone)]
+pub(crate) enum Pre {
+    Current(VisionPluginPre<State>),
+    V0_2(v0_2::VisionPluginPre<State>),
 }
 
 impl Runtime {
@@ -73,6 +85,9 @@ impl Runtime {
         let mut linker = Linker::new(&engine);
         wasmtime_wasi::p2::add_to_linker_sync(&mut linker)?;
         VisionPlugin::add_to_linker::<_, HasSelf<State>>(&mut linker, |s| s)?;
+        let mut linker_v0_2 = Linker::new(&engine);
+        wasmtime_wasi::p2::add_to_linker_sync(&mut linker_v0_2)?;
+        v0_2::VisionPlugin::add_to_linker::<_, HasSelf<State>>(&mut linker_v0_2, |s| s)?;
         let stop = Arc::new(AtomicBool::new(false));
         let (ticker, flag) = (engine.clone(), stop.clone());
         std::thread::Builder::new()
@@ -94,6 +109,7 @@ impl Runtime {
         Ok(Self {
             engine,
             linker,
+            linker_v0_2,
             cache_dir,
             compiler: None,
             memo: Mutex::default(),
@@ -131,12 +147,27 @@ impl Runtime {
             path: shown.clone(),
             message: format!("{e:#}"),
         })?;
-        let wrong = |e: wasmtime::Error| PluginError::WrongWorld {
-            path: shown.clone(),
-            message: format!("{e:#}"),
+        // The current world, else an earlier one; neither: the current one's reason.
+        let current = self
+            .linker
+            .instantiate_pre(&component)
+            .and_then(VisionPluginPre::new);
+        let (pre, world) = match current {
+            Ok(pre) => (Pre::Current(pre), crate::WORLD),
+            Err(e) => match self
+                .linker_v0_2
+                .instantiate_pre(&component)
+                .and_then(v0_2::VisionPluginPre::new)
+            {
+                Ok(pre) => (Pre::V0_2(pre), v0_2::WORLD),
+                Err(_) => {
+                    return Err(PluginError::WrongWorld {
+                        path: shown,
+                        message: format!("{e:#}"),
+                    });
+                }
+            },
         };
-        let pre = self.linker.instantiate_pre(&component).map_err(wrong)?;
-        let pre = VisionPluginPre::new(pre).map_err(wrong)?;
         let name = path
             .file_stem()
             .map(|s| s.to_string_lossy().into_owned())
@@ -144,6 +175,7 @@ impl Runtime {
         Ok(Loaded {
             name,
             path: path.to_path_buf(),
+            world,
             pre,
             from_cache,
         })

@@ -48,6 +48,24 @@ fn a_well_behaved_plugin_answers() {
     assert!(a.seen && a.score == 0.5);
 }
 
+/// misbehave is built against the contract's previous version (plugins/wit-0.2.0): it loads
+/// as that, and its answer arrives in the current contract, its candidate list as the
+/// rotation search.
+#[test]
+fn a_plugin_of_the_previous_contract_loads_and_its_answer_is_adapted() {
+    let (_, loaded) = misbehave();
+    assert_eq!(loaded.world, "cellhost:vision/vision-plugin@0.2.0");
+    assert_eq!(plugin_runtime::WORLDS[1], loaded.world);
+    let a = step_with("ok").0.unwrap();
+    let search = a.search.expect("0.2.0's candidate list, as the search");
+    assert_eq!((search.rotations_deg, search.winner), (vec![0.0], 0));
+    // Its heatmap and its log lines cross the adapter too (the log test below, the maps here).
+    let (rt, loaded) = misbehave();
+    let mut p = rt.instantiate(loaded, limits(), &[5], "ok").unwrap();
+    let map = p.activation(&frame()).unwrap();
+    assert_eq!(map.values.len(), (map.width * map.height) as usize);
+}
+
 #[test]
 fn an_endless_loop_is_cut_off_within_the_budget() {
     let (r, took) = step_with("loop");

@@ -8,6 +8,11 @@ use common::*;
 fn finds_a_moved_and_turned_block_and_the_rotation() {
     let rt = runtime();
     let loaded = rt.load(&wasm("template-match")).unwrap();
+    assert_eq!(
+        loaded.world,
+        plugin_runtime::WORLD,
+        "built against the current contract"
+    );
     for (object, du, dv, deg) in [
         ("red_cube", 0.0, 0.0, 0.0),
         ("purple_l", 60.0, -35.0, 0.0),
@@ -26,7 +31,8 @@ fn finds_a_moved_and_turned_block_and_the_rotation() {
             a.dv
         );
         assert_eq!(a.yaw_deg, deg, "{object}: rotation");
-        assert_eq!(a.rotations_deg[a.rotation_index as usize], deg);
+        let search = a.search.as_ref().expect("a rotation search");
+        assert_eq!(search.rotations_deg[search.winner as usize], deg);
         assert_eq!(
             a.aligned,
             du == 0.0 && dv == 0.0 && deg == 0.0,

@@ -142,7 +142,8 @@ fn points_at_the_block_and_finds_its_rotation_within_one_step() {
             assert!((a.du - du).hypot(a.dv - dv) < 6.0, "step {k}: {a:?}");
             assert!((a.yaw_deg - deg).abs() < 10.0, "step {k}: {a:?}");
             if k > 0 {
-                assert!(a.rotations_deg.len() <= 4, "step {k} searched everything: {a:?}");
+                let searched = a.search.as_ref().map_or(0, |s| s.rotations_deg.len());
+                assert!(searched <= 4, "step {k} searched everything: {a:?}");
             }
         }
         assert!(actions.last().unwrap().aligned);
@@ -179,10 +180,13 @@ fn the_hosts_inference_and_the_plugins_own_give_the_same_actions() {
         println!("host {:?}\nwasm {:?}", host.0, own.0);
         for (h, w) in [(&host.0, &own.0), (&host.1, &own.1)] {
             assert_eq!(
-                (h.seen, h.aligned, h.rotation_index),
-                (w.seen, w.aligned, w.rotation_index)
+                (h.seen, h.aligned, h.search.as_ref().map(|s| s.winner)),
+                (w.seen, w.aligned, w.search.as_ref().map(|s| s.winner))
             );
-            assert_eq!(h.rotations_deg, w.rotations_deg);
+            assert_eq!(
+                h.search.as_ref().map(|s| &s.rotations_deg),
+                w.search.as_ref().map(|s| &s.rotations_deg)
+            );
             assert!(
                 (h.du - w.du).abs() < 0.01 && (h.dv - w.dv).abs() < 0.01,
                 "{h:?} / {w:?}"

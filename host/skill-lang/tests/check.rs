@@ -258,7 +258,7 @@ fn any_installed_plugin_may_be_named_and_needs_what_its_manifest_says() {
     std::fs::create_dir_all(&mine).unwrap();
     std::fs::write(
         mine.join("plugin.yaml"),
-        "name: colour-centroid\nversion: 1.0.0\nworld: cellhost:vision/vision-plugin@0.2.0\nneeds: nothing\nconfig: {type: object, properties: {hue_deg: {type: number, minimum: 0, maximum: 360}}, additionalProperties: false}\n",
+        "name: colour-centroid\nversion: 1.0.0\nworld: cellhost:vision/vision-plugin@0.3.0\nneeds: nothing\nconfig: {type: object, properties: {hue_deg: {type: number, minimum: 0, maximum: 360}}, additionalProperties: false}\n",
     )
     .unwrap();
     plugin_folder::Folder::new(&plugins)

@@ -126,8 +126,8 @@ impl Guest for Plugin {
                 yaw_deg: 0.0,
                 aligned: seen && du.abs() <= t && dv.abs() <= t,
                 score: if seen { 1.0 } else { 0.0 },
-                rotation_index: 0,
-                rotations_deg: vec![0.0],
+                // No rotation search: the turn, were it measured, goes in yaw_deg directly.
+                search: None,
             })
         })
     }

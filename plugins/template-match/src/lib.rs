@@ -8,6 +8,7 @@
 pub mod image;
 pub mod matcher;
 
+use cellhost::vision::types::RotationSearch;
 use image::Planes;
 use matcher::Matcher;
 use std::cell::RefCell;
@@ -87,8 +88,10 @@ impl Guest for Plugin {
                 yaw_deg: d.yaw_deg,
                 aligned: d.aligned,
                 score: d.score,
-                rotation_index: index as u32,
-                rotations_deg: rotations,
+                search: Some(RotationSearch {
+                    rotations_deg: rotations,
+                    winner: index as u32,
+                }),
             })
         })
     }

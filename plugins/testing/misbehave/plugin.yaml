@@ -2,7 +2,7 @@
 name: misbehave
 version: 0.1.0
 description: Traps, loops, allocates without end or answers NaN on request; for the sandbox tests.
-world: cellhost:vision/vision-plugin@0.2.0
+world: cellhost:vision/vision-plugin@0.2.0   # the previous version: the host adapts it
 needs: demo
 config:
   type: string

@@ -13,6 +13,7 @@ pub mod net;
 pub mod pixels;
 
 use cellhost::vision::inference::{Model, View};
+use cellhost::vision::types::RotationSearch;
 use grasp::Grasp;
 use maps::{Map, Maps};
 use pixels::{Pixels, Window};
@@ -61,8 +62,10 @@ impl Guest for Plugin {
                 yaw_deg: d.yaw_deg,
                 aligned: d.aligned,
                 score: d.score,
-                rotation_index: o.winner as u32,
-                rotations_deg: o.rotations,
+                search: Some(RotationSearch {
+                    rotations_deg: o.rotations,
+                    winner: o.winner as u32,
+                }),
             })
         })
     }

@@ -11,7 +11,9 @@
 use cellhost::vision::inference::{Model, View};
 use std::cell::RefCell;
 
-wit_bindgen::generate!({ path: "../../wit", world: "vision-plugin" });
+// Built against 0.2.0, the contract's previous version: the host's adapter for plugins of
+// that version is exercised by every sandbox test that loads this one.
+wit_bindgen::generate!({ path: "../../wit-0.2.0", world: "vision-plugin" });
 
 thread_local! {
     static MODE: RefCell<(String, f32)> = const { RefCell::new((String::new(), 0.0)) };
