@@ -1,10 +1,11 @@
 skill: pick
 doc: >
   Pick a taught object wherever it lies (within 8 cm and 45 degrees of where it was taught):
-  open, go to the demonstration's hover pose, servo with the vision plugin until aligned,
-  check that what lies under the camera has the object's outline and colour, descend to the
-  demonstration's grasp height, close, lift, and check that it is held (as wide as taught, of
-  its colour).
+  open the fingers 2 cm wider than the taught grasp (not fully: a finger would come down on
+  a block beside it), go to the demonstration's hover pose, servo with the vision plugin
+  until aligned, check that what lies under the camera has the object's outline and colour,
+  descend to the demonstration's grasp height, close, lift, and check that it is held (as
+  wide as taught, of its colour).
 params:
   object: {type: object, doc: a taught and trained block}
   plugin: {type: plugin, default: vision-grasp, doc: an installed plugin (cellhost plugin list)}
@@ -16,7 +17,7 @@ steps:
     with: {object: "${object}"}
     bind: demo
   - call: gripper
-    with: {action: open}
+    with: {action: open, width: "${demo.open_width}"}
   - call: move_to
     with: {pose: "${demo.hover_pose}"}
   - call: servo

@@ -96,6 +96,7 @@ pub fn all(cell: Option<&cell_config::CellConfig>) -> Vec<Signature> {
             ("hover_pose", Pose),
             ("grasp_pose", Pose),
             ("grasp_height", Number),
+            ("open_width", Number),
         ])
     };
     let mut v = vec![
@@ -132,6 +133,11 @@ pub fn all(cell: Option<&cell_config::CellConfig>) -> Vec<Signature> {
             vec![
                 p("action", words(&["open", "close"]), None, ""),
                 opt("force", Number, "N, default the cell's").range(force),
+                opt("width", Number, "m to open to, default fully").range(up_to(
+                    0.0,
+                    cell.map(|c| c.gripper.max_width),
+                    "m",
+                )),
             ],
             record(&[("width", Number), ("holding", Bool)]),
         ),

@@ -91,7 +91,10 @@ pub fn gripper(ctx: &mut Ctx, args: &Args) -> anyhow::Result<Option<Value>> {
             ctx.report.json("truth-at-close.json", &truth);
         }
     }
-    let done = ctx.cell.gripper(action, args.opt_num("force"), None, T)?;
+    let width = (action == GripperAction::Open)
+        .then(|| args.opt_num("width"))
+        .flatten();
+    let done = ctx.cell.gripper(action, args.opt_num("force"), width, T)?;
     ctx.report.log(format!(
         "  gripper at {:.1} mm{}",
         done.width * 1e3,

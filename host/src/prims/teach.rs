@@ -143,5 +143,20 @@ fn load_demo_at(ctx: &Ctx, object: &str) -> anyhow::Result<Option<Value>> {
             "grasp_height",
             Value::Num(grasp.xyz()[2] - ctx.config.table.height),
         ),
+        (
+            "open_width",
+            // A demonstration from before widths were recorded: fully open, as then.
+            Value::Num(
+                demo.record
+                    .grasp_width
+                    .map_or(f64::INFINITY, |w| w + PRE_GRASP_MARGIN_M)
+                    .min(ctx.config.gripper.max_width),
+            ),
+        ),
     ])))
 }
+
+/// How much wider than the taught grasp the fingers open before a pick: 10 mm a side, room
+/// for the servo's few millimetres and degrees. Fully open (80 mm), a finger reached 17 mm
+/// past a 47 mm block on each side and came down on a block beside it.
+const PRE_GRASP_MARGIN_M: f64 = 0.02;
