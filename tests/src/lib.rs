@@ -277,14 +277,21 @@ impl Workspace {
             .expect("cellhost eval detect runs")
     }
 
-    /// The newest report folder.
+    /// The newest report folder: the one written last. Not the last by name: runs within
+    /// one second share the time in their names, and then the program's name decides.
     pub fn last_report(&self) -> PathBuf {
-        let mut dirs: Vec<PathBuf> = std::fs::read_dir(self.path().join("reports"))
+        let mut dirs: Vec<(std::time::SystemTime, PathBuf)> = std::fs::read_dir(self.path().join("reports"))
             .expect("reports/")
-            .map(|e| e.expect("entry").path())
+            .map(|e| {
+                let p = e.expect("entry").path();
+                let written = std::fs::metadata(&p)
+                    .and_then(|m| m.modified())
+                    .expect("its time");
+                (written, p)
+            })
             .collect();
         dirs.sort();
-        dirs.pop().expect("a report folder")
+        dirs.pop().expect("a report folder").1
     }
 }
 
