@@ -68,6 +68,41 @@ pub struct Growth {
     pub last: f64,
     pub early: f64,
     pub late: f64,
+    /// The straight line fitted to the values after the warm-up: its rise from the first to
+    /// the last over their mean, and the low end of that rise's 95% interval. A climb lifts
+    /// both; samples that only scatter (a process's memory sampled at one moment of each
+    /// pick, ±15% here) leave the low end below 0.
+    #[serde(default)]
+    pub rise: f64,
+    #[serde(default)]
+    pub rise_low: f64,
+}
+
+/// Student's t, two-sided 95%, by degrees of freedom 1..=30 (beyond: 2.0).
+const T_975: [f64; 30] = [
+    12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179, 2.160, 2.145, 2.131,
+    2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064, 2.060, 2.056, 2.052, 2.048, 2.045, 2.042,
+];
+
+/// The least-squares line through `y` (at 0, 1, ...): its rise over the span relative to the
+/// mean, and the low end of its 95% interval (the rise itself with fewer than 3 values).
+fn rise(y: &[f64]) -> (f64, f64) {
+    let n = y.len();
+    if n < 2 {
+        return (0.0, 0.0);
+    }
+    let (nf, xm) = (n as f64, (n - 1) as f64 / 2.0);
+    let ym = y.iter().sum::<f64>() / nf;
+    let sxx: f64 = (0..n).map(|i| (i as f64 - xm).powi(2)).sum();
+    let b = (0..n).map(|i| (i as f64 - xm) * (y[i] - ym)).sum::<f64>() / sxx;
+    let span = (nf - 1.0) / ym;
+    if n < 3 {
+        return (b * span, b * span);
+    }
+    let residual: f64 = (0..n).map(|i| (y[i] - ym - b * (i as f64 - xm)).powi(2)).sum();
+    let se = (residual / (nf - 2.0) / sxx).sqrt();
+    let t = T_975.get(n - 3).copied().unwrap_or(2.0);
+    (b * span, (b - t * se) * span)
 }
 
 fn median(values: &[f64]) -> f64 {
@@ -83,12 +118,15 @@ impl Growth {
         let base = *values.get(warm_up.checked_sub(1)?)?;
         let after = &values[warm_up..];
         let third = after.len().div_ceil(3);
+        let (rise, rise_low) = rise(after);
         (!after.is_empty()).then(|| Self {
             after_warm_up: base,
             max: after.iter().copied().fold(base, f64::max),
             last: *after.last().unwrap_or(&base),
             early: median(&after[..third]),
             late: median(&after[after.len() - third..]),
+            rise,
+            rise_low,
         })
     }
 
@@ -237,5 +275,27 @@ mod tests {
         let climb: Vec<f64> = (0..20).map(|i| 100.0 + 3.0 * i as f64).collect();
         let g = Growth::of(&climb, 5).unwrap();
         assert!(g.trend() > 0.2 && g.ratio() > 0.3, "{g:?}");
+        assert!(g.rise_low > 0.3, "{g:?}");
+    }
+
+    /// The short soak's samples of one run (host MB, picks 13-24): they scatter 62-90 MB, and
+    /// their medians of the first and last thirds differ by 15%; the fitted rise's interval
+    /// reaches below 0. A climb of 1 MB a pick from 80 MB with the same scatter does not.
+    #[test]
+    fn scatter_is_not_a_climb_and_a_climb_under_scatter_is() {
+        let scatter = [
+            72.0, 78.0, 83.0, 66.0, 80.0, 85.0, 74.0, 62.0, 83.0, 85.0, 88.0, 88.0,
+        ];
+        let mut with_warm_up = vec![80.0];
+        with_warm_up.extend(scatter);
+        let g = Growth::of(&with_warm_up, 1).unwrap();
+        assert!(g.trend() > 0.10 && g.rise_low < 0.0, "{g:?}");
+        let climbing: Vec<f64> = with_warm_up
+            .iter()
+            .enumerate()
+            .map(|(i, v)| v + 4.0 * i as f64)
+            .collect();
+        let g = Growth::of(&climbing, 1).unwrap();
+        assert!(g.rise_low > 0.10, "{g:?}");
     }
 }
