@@ -22,7 +22,7 @@ fn manifest(dir: &Path, text: &str) -> PathBuf {
 }
 
 const MINE: &str =
-    "name: my-matcher\nversion: 0.1.0\nworld: cellhost:vision/vision-plugin@0.2.0\nneeds: nothing\n";
+    "name: my-matcher\nversion: 0.1.0\nworld: cellhost:vision/vision-plugin@0.3.0\nneeds: nothing\n";
 
 #[test]
 fn the_shipped_manifests_are_valid_and_named_as_their_crates() {
