@@ -125,81 +125,71 @@ fn the_folder_and_the_runtime_know_the_same_worlds() {
     assert_eq!(plugin_folder::WORLDS, plugin_runtime::WORLDS);
 }
 
+/// `cellhost plugin install` of a manifest written from `manifest` with the built `wasm`, which
+/// must be refused and leave nothing installed under `name`: what it said.
+fn refused(tmp: &Path, (name, manifest): (&str, &str), wasm: &str) -> String {
+    let plugins = tmp.join("plugins");
+    let mine = tmp.join("plugin.yaml");
+    std::fs::write(&mine, manifest).unwrap();
+    let out = cellhost(&[
+        "plugin",
+        "install",
+        mine.to_str().unwrap(),
+        "--wasm",
+        &built(wasm),
+        "--plugins",
+        plugins.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(1), "{}", text(&out));
+    assert!(!plugins.join(name).exists(), "{name} was installed");
+    text(&out)
+}
+
 #[test]
 fn what_cannot_run_here_is_not_installed() {
     let tmp = tempfile::tempdir().unwrap();
-    let plugins = tmp.path().join("plugins");
-    let plugins_arg = plugins.to_str().unwrap();
-    // A component built against another world: compiled and refused, nothing installed.
-    let mine = tmp.path().join("plugin.yaml");
-    std::fs::write(
-        &mine,
-        "name: wrong-world\nversion: 0.1.0\nworld: cellhost:vision/vision-plugin@0.2.0\nneeds: nothing\n",
-    )
-    .unwrap();
-    let out = cellhost(&[
-        "plugin",
-        "install",
-        mine.to_str().unwrap(),
-        "--wasm",
-        &built("wrong_world.wasm"),
-        "--plugins",
-        plugins_arg,
-    ]);
-    assert_eq!(out.status.code(), Some(1), "{}", text(&out));
-    assert!(
-        text(&out).contains("it is not installed: wrong-world 0.1.0 cannot run here")
-            && text(&out).contains("implements none of the worlds this host runs"),
-        "{}",
-        text(&out)
+    // A component built against another world: compiled and refused.
+    let said = refused(
+        tmp.path(),
+        (
+            "wrong-world",
+            "name: wrong-world\nversion: 0.1.0\nworld: cellhost:vision/vision-plugin@0.2.0\nneeds: nothing\n",
+        ),
+        "wrong_world.wasm",
     );
-    assert!(!plugins.join("wrong-world").exists());
-    // A manifest naming a world this host does not run: its file, the field, the fix.
-    std::fs::write(
-        &mine,
-        "name: old\nversion: 0.1.0\nworld: cellhost:vision/vision-plugin@0.1.0\nneeds: nothing\n",
-    )
-    .unwrap();
-    let out = cellhost(&[
-        "plugin",
-        "install",
-        mine.to_str().unwrap(),
-        "--wasm",
-        &built("misbehave.wasm"),
-        "--plugins",
-        plugins_arg,
-    ]);
-    assert_eq!(out.status.code(), Some(1), "{}", text(&out));
-    let said = text(&out);
-    assert!(!plugins.join("old").exists());
     assert!(
-        said.contains(&mine.display().to_string())
+        said.contains("it is not installed: wrong-world 0.1.0 cannot run here")
+            && said.contains("implements none of the worlds this host runs"),
+        "{said}"
+    );
+    // A manifest naming a world this host does not run: its file, the field, the fix.
+    let said = refused(
+        tmp.path(),
+        (
+            "old",
+            "name: old\nversion: 0.1.0\nworld: cellhost:vision/vision-plugin@0.1.0\nneeds: nothing\n",
+        ),
+        "misbehave.wasm",
+    );
+    assert!(
+        said.contains(&tmp.path().join("plugin.yaml").display().to_string())
             && said.contains("`world`")
             && said.contains("build the plugin against cellhost:vision/vision-plugin@0.3.0"),
         "{said}"
     );
     // A manifest that names another world than its component implements (misbehave is
     // built against 0.2.0).
-    std::fs::write(
-        &mine,
-        "name: misnamed\nversion: 0.1.0\nworld: cellhost:vision/vision-plugin@0.3.0\nneeds: nothing\n",
-    )
-    .unwrap();
-    let out = cellhost(&[
-        "plugin",
-        "install",
-        mine.to_str().unwrap(),
-        "--wasm",
-        &built("misbehave.wasm"),
-        "--plugins",
-        plugins_arg,
-    ]);
-    assert_eq!(out.status.code(), Some(1), "{}", text(&out));
-    assert!(
-        text(&out).contains("`world`: it says cellhost:vision/vision-plugin@0.3.0 but")
-            && text(&out).contains("implements cellhost:vision/vision-plugin@0.2.0"),
-        "{}",
-        text(&out)
+    let said = refused(
+        tmp.path(),
+        (
+            "misnamed",
+            "name: misnamed\nversion: 0.1.0\nworld: cellhost:vision/vision-plugin@0.3.0\nneeds: nothing\n",
+        ),
+        "misbehave.wasm",
     );
-    assert!(!plugins.join("misnamed").exists());
+    assert!(
+        said.contains("`world`: it says cellhost:vision/vision-plugin@0.3.0 but")
+            && said.contains("implements cellhost:vision/vision-plugin@0.2.0"),
+        "{said}"
+    );
 }
