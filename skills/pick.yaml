@@ -3,9 +3,10 @@ doc: >
   Pick a taught object wherever it lies (within 8 cm and 45 degrees of where it was taught):
   open the fingers 2 cm wider than the taught grasp (not fully: a finger would come down on
   a block beside it), go to the demonstration's hover pose, servo with the vision plugin
-  until aligned, check that what lies under the camera has the object's outline and colour,
-  descend to the demonstration's grasp height, close, lift, and check that it is held (as
-  wide as taught, of its colour).
+  until aligned, centre over the grasp point that the object's outline shows (the network's
+  map may peak on a part of a large block), check that what lies under the camera has the
+  object's outline and colour, descend to the demonstration's grasp height, close, lift,
+  and check that it is held (as wide as taught, of its colour).
 params:
   object: {type: object, doc: a taught and trained block}
   plugin: {type: plugin, default: vision-grasp, doc: an installed plugin (cellhost plugin list)}
@@ -22,6 +23,8 @@ steps:
     with: {pose: "${demo.hover_pose}"}
   - call: servo
     with: {object: "${object}", plugin: "${plugin}", timeout_s: "${timeout_s}", config: "${config}"}
+  - call: centre_on
+    with: {object: "${object}"}
   - call: check_target
     with: {object: "${object}"}
   - call: descend

@@ -26,6 +26,12 @@ pub struct Likeness {
     /// centroid, the view turned as found): a servo aligned beside the object shows it off
     /// the place it was taught at.
     pub offset_px: f32,
+    /// Where the demonstration's grasp point (its frame's centre) lies in the view, relative
+    /// to the place compared at, in the view's pixels (u right, v down): the segment's
+    /// centroid less the demonstration's, turned back into the view. What a servo that
+    /// aligned beside the object has left to move (crate::outline users: the pick's
+    /// `centre_on`).
+    pub grasp_shift_px: [f32; 2],
     /// Distance of the two segments' mean chromaticities (r, g of r+g+b).
     pub colour_distance: f32,
     /// Pixels of the two segments.
@@ -113,6 +119,15 @@ pub fn compare(
             (taught.centroid.0 - seen.centroid.0).round() as i32,
             (taught.centroid.1 - seen.centroid.1).round() as i32,
         );
+        // A crop pixel (x, y) samples the view at `at + M (x, y) - pivot`, M the turn as
+        // frame::crop_into applies it; the grasp point is where the taught centroid's
+        // difference from the seen one puts it.
+        let (s, c) = angle.to_radians().sin_cos();
+        let (ex, ey) = (
+            seen.centroid.0 - taught.centroid.0,
+            seen.centroid.1 - taught.centroid.1,
+        );
+        let grasp_shift_px = [c * ex + s * ey, -s * ex + c * ey];
         for dy in -SHIFT_PX..=SHIFT_PX {
             for dx in -SHIFT_PX..=SHIFT_PX {
                 let iou = iou_shifted(&taught.mask, &seen.mask, cx + dx, cy + dy);
@@ -122,6 +137,7 @@ pub fn compare(
                         turn_deg: angle,
                         offset_px: (taught.centroid.0 - seen.centroid.0)
                             .hypot(taught.centroid.1 - seen.centroid.1),
+                        grasp_shift_px,
                         colour_distance: (taught.chroma[0] - seen.chroma[0])
                             .hypot(taught.chroma[1] - seen.chroma[1]),
                         demo_pixels: taught.pixels,

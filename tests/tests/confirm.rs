@@ -2,6 +2,8 @@
 //! lies under the camera is not shaped or coloured like the taught object (its look-alike
 //! lies there), and after the grasp when what the fingers hold is not as wide as the taught
 //! object or not of its colour (the in-palm camera sees nothing but the held block's face).
+//! A servo that stopped beside the block (on an arm of the cross) is centred on its grasp
+//! point from its outline before that check.
 
 use cell_protocol::Placement;
 use e2e::{Sim, T, Workspace, cellhost_run, run};
@@ -105,4 +107,45 @@ fn holding_a_block_of_another_width_or_colour_fails_the_pick() {
         "{}",
         narrow.log
     );
+}
+
+#[test]
+fn a_servo_aligned_on_an_arm_of_the_cross_is_centred_on_its_grasp_point() {
+    let sim = Sim::start("lockstep");
+    let c = sim.client();
+    let ws = Workspace::new();
+    ws.teach(&sim, "orange_cross");
+    let cross = taught(&ws, "orange_cross");
+    c.sim_place(vec![at("orange_cross", cross)], T).unwrap();
+    // Where the servo stopped in the evaluation's failures: over an arm, 16 mm (28 px) out
+    // along it and a little to its side.
+    let beside = "  - {call: load_demo, with: {object: orange_cross}, bind: demo}\n  - {call: move_to, with: {pose: \"${demo.hover_pose}\"}}\n  - {call: move_by, with: {dx: 0.016, dy: 0.004, dz: 0, dyaw_deg: 0}}\n";
+    let check = ws.program(
+        "check",
+        &format!("{beside}  - {{call: check_target, with: {{object: orange_cross}}}}\n"),
+    );
+    let refused = run(cellhost_run(&check, &sim, &[]));
+    assert_eq!(refused.status.code(), Some(3), "{}", refused.log);
+    assert!(
+        refused.log.contains("the servo aligned beside it"),
+        "{}",
+        refused.log
+    );
+
+    let centre = ws.program(
+        "centre",
+        &format!(
+            "{beside}  - {{call: centre_on, with: {{object: orange_cross}}}}\n  - {{call: check_target, with: {{object: orange_cross}}}}\n"
+        ),
+    );
+    let centred = run(cellhost_run(&centre, &sim, &[]));
+    assert!(centred.status.success(), "{}", centred.log);
+    assert!(centred.log.contains("moved"), "{}", centred.log);
+    // Over the taught grasp, by the cell's own state, at the height it looked from.
+    let demo = Demo::load(&ws.path().join("demos/orange_cross")).unwrap();
+    let [gx, gy] = [demo.record.grasp_pose[0], demo.record.grasp_pose[1]];
+    let [x, y, z] = c.fresh_state(T).unwrap().ee_pose.xyz();
+    let off_mm = 1e3 * (x - gx).hypot(y - gy);
+    assert!(off_mm <= 2.0, "the tool is {off_mm:.1} mm from the taught grasp");
+    assert!(z > 0.3, "it looked from the hover height: z {z:.3}");
 }

@@ -234,6 +234,12 @@ pub fn all(cell: Option<&cell_config::CellConfig>) -> Vec<Signature> {
             record(&[("width", Number)]),
         ),
         sig(
+            "centre_on",
+            "After a servo: move the camera, at its height and turn, over where the object's outline says its taught grasp point lies (the network's map may peak on a part of a large block), a few times until within 3 px.",
+            vec![p("object", Object, None, "")],
+            record(&[("moves", Number)]),
+        ),
+        sig(
             "check_target",
             "Before a descent: fail unless what lies under the camera has the object's outline and colour, where its demonstration shows them (a servo aligned on a look-alike, or beside the object, grasps nothing).",
             vec![p("object", Object, None, "")],

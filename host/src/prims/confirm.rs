@@ -9,6 +9,7 @@ use crate::value::{Args, Value, record};
 use anyhow::Context;
 use graspnet::demo::Demo;
 use graspnet::frame::Frame;
+use graspnet::outline::Likeness;
 
 /// Outlines that overlap less than this (intersection over union) are other shapes. On the
 /// fixture demonstrations (`cargo run --example outline_pairs`): each block against its own
@@ -30,26 +31,31 @@ pub const WIDTH_TOL_M: f64 = 0.004;
 /// may have made (super::wrist).
 const SLACK_DEG: f32 = 12.0;
 
-fn frame_now(ctx: &Ctx) -> anyhow::Result<Frame> {
+pub(super) fn frame_now(ctx: &Ctx) -> anyhow::Result<Frame> {
     ctx.cell.skip_frames();
     ctx.halt();
     let f = ctx.cell.next_frame(T)?;
     Ok(Frame::from_rgb8(&f.to_image()))
 }
 
-fn demo(ctx: &Ctx, object: &str) -> anyhow::Result<Demo> {
+pub(super) fn demo(ctx: &Ctx, object: &str) -> anyhow::Result<Demo> {
     Demo::load(&ctx.demo_dir(object)).with_context(|| format!("{object} has not been taught"))
+}
+
+/// The segment at the view's centre against the demonstration's, at the turn of the two
+/// that grasp the same where it fits best.
+pub(super) fn likeness(demo: &Demo, view: &Frame) -> Option<Likeness> {
+    [0.0, 180.0]
+        .into_iter()
+        .filter_map(|turn| graspnet::outline::compare(&demo.frame, view, view.centre(), turn, SLACK_DEG))
+        .max_by(|a, b| a.iou.total_cmp(&b.iou))
 }
 
 pub fn check_target(ctx: &mut Ctx, args: &Args) -> anyhow::Result<Option<Value>> {
     let object = args.str("object");
     let demo = demo(ctx, object)?;
     let view = frame_now(ctx)?;
-    let centre = view.centre();
-    let best = [0.0, 180.0]
-        .into_iter()
-        .filter_map(|turn| graspnet::outline::compare(&demo.frame, &view, centre, turn, SLACK_DEG))
-        .max_by(|a, b| a.iou.total_cmp(&b.iou));
+    let best = likeness(&demo, &view);
     let path = ctx
         .report
         .save_frame(&format!("check-{object}"), &view.to_rgb8())?;

@@ -1,6 +1,7 @@
 //! The host's native primitives (their signatures are in skill-lang's `primitives`; what each
 //! does is in docs/skills.md). Each returns its result record, if it has one.
 
+mod centre;
 mod confirm;
 mod motion;
 mod servo;
@@ -25,6 +26,7 @@ pub fn call(ctx: &mut Ctx, name: &str, args: &Args) -> anyhow::Result<Option<Val
         "gripper" => motion::gripper(ctx, args),
         "check_holding" => confirm::check_holding(ctx, args),
         "check_target" => confirm::check_target(ctx, args),
+        "centre_on" => centre::centre_on(ctx, args),
         "guide" => teach::guide(ctx, args),
         "record_demo" => teach::record_demo(ctx, args),
         "load_demo" => teach::load_demo(ctx, args),

@@ -69,13 +69,18 @@ pub fn control_twist(action: &Action, ee: &Pose, cell: &CellConfig) -> Twist {
     Twist::new(vx, vy, 0.0, wz)
 }
 
-/// The spot of the table the plugin's peak is on: the image offset in metres at the camera's
-/// height over the table, turned into the base frame as `control_twist` turns it.
+/// The spot of the table the plugin's peak is on.
 fn table_spot(action: &Action, ee: &Pose, cell: &CellConfig) -> [f64; 2] {
+    image_to_table(action.du as f64, action.dv as f64, ee, cell)
+}
+
+/// The spot of the table (base x, y) that image offset (du, dv) px from the centre shows: the
+/// offset in metres at the camera's height over the table, turned into the base frame as
+/// `control_twist` turns it.
+pub(super) fn image_to_table(du: f64, dv: f64, ee: &Pose, cell: &CellConfig) -> [f64; 2] {
     let metres_per_px = (ee.xyz()[2] - cell.table.height).max(0.05) / cell.camera.fx;
     let yaw = ee.yaw();
     let (right, down) = ([yaw.cos(), yaw.sin()], [yaw.sin(), -yaw.cos()]);
-    let (du, dv) = (action.du as f64, action.dv as f64);
     let [x, y, _] = ee.xyz();
     [
         x + metres_per_px * (du * right[0] + dv * down[0]),
