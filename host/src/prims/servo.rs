@@ -49,15 +49,7 @@ pub fn control_twist(action: &Action, ee: &Pose, cell: &CellConfig) -> Twist {
     if !action.seen {
         return Twist::zero();
     }
-    let metres_per_px = (ee.xyz()[2] - cell.table.height).max(0.05) / cell.camera.fx;
-    let yaw = ee.yaw();
-    // At yaw 0 the image has base +x right and base +y up (v points down).
-    let (right, down) = ([yaw.cos(), yaw.sin()], [yaw.sin(), -yaw.cos()]);
-    let (du, dv) = (action.du as f64, action.dv as f64);
-    let d = [
-        metres_per_px * (du * right[0] + dv * down[0]),
-        metres_per_px * (du * right[1] + dv * down[1]),
-    ];
+    let d = image_offset_m(action.du as f64, action.dv as f64, ee, cell);
     let max = MAX_SPEED.min(cell.limits.linear_speed);
     let (mut vx, mut vy) = (GAIN * d[0], GAIN * d[1]);
     let speed = vx.hypot(vy);
@@ -74,17 +66,23 @@ fn table_spot(action: &Action, ee: &Pose, cell: &CellConfig) -> [f64; 2] {
     image_to_table(action.du as f64, action.dv as f64, ee, cell)
 }
 
-/// The spot of the table (base x, y) that image offset (du, dv) px from the centre shows: the
-/// offset in metres at the camera's height over the table, turned into the base frame as
-/// `control_twist` turns it.
+/// The spot of the table (base x, y) that image offset (du, dv) px from the centre shows.
 pub(super) fn image_to_table(du: f64, dv: f64, ee: &Pose, cell: &CellConfig) -> [f64; 2] {
+    let [x, y, _] = ee.xyz();
+    let d = image_offset_m(du, dv, ee, cell);
+    [x + d[0], y + d[1]]
+}
+
+/// An image offset (px from the centre) in metres at the camera's height over the table,
+/// turned from the image axes into the base frame (the image turns with the tool).
+fn image_offset_m(du: f64, dv: f64, ee: &Pose, cell: &CellConfig) -> [f64; 2] {
     let metres_per_px = (ee.xyz()[2] - cell.table.height).max(0.05) / cell.camera.fx;
     let yaw = ee.yaw();
+    // At yaw 0 the image has base +x right and base +y up (v points down).
     let (right, down) = ([yaw.cos(), yaw.sin()], [yaw.sin(), -yaw.cos()]);
-    let [x, y, _] = ee.xyz();
     [
-        x + metres_per_px * (du * right[0] + dv * down[0]),
-        y + metres_per_px * (du * right[1] + dv * down[1]),
+        metres_per_px * (du * right[0] + dv * down[0]),
+        metres_per_px * (du * right[1] + dv * down[1]),
     ]
 }
 
