@@ -75,16 +75,6 @@ fn assert_picks(program: &Path, reach: &[&str]) {
     );
 }
 
-/// A program that moves the arm: what a realtime cell's recovery is checked with. (Not a
-/// realtime pick: on a loaded 2-core machine a realtime camera falls behind, which is not
-/// these tests' subject.)
-fn moves(ws: &Workspace) -> PathBuf {
-    ws.program(
-        "moves",
-        "  - {call: move_to, with: {pose: home}}\n  - {call: move_by, with: {dz: 0.05}}\n",
-    )
-}
-
 /// A client of the cell through the router (waits until the cell is there).
 fn client_of(router: &Router, sim: &Sim) -> cell_client::Cell {
     let endpoints = Endpoints {
@@ -196,7 +186,7 @@ fn a_router_killed_mid_servo_stops_the_arm_and_the_run_and_both_recover_when_it_
         s.mode == ArmMode::Idle && still(&s),
         "the arm is not at rest: {s:?}"
     );
-    assert_picks(&moves(&ws), &args(&via(&router)));
+    assert_picks(&pick, &args(&via(&router)));
 }
 
 #[test]
@@ -292,7 +282,7 @@ fn a_host_killed_mid_servo_leaves_the_arm_at_rest_and_no_file_half_written() {
     graspnet::demo::Demo::load(&ws.path().join("demos/green_triangle")).expect("the demonstration loads");
 
     // The cell needed nothing: the next run moves the arm.
-    assert_picks(&moves(&ws), &args(&reach));
+    assert_picks(&pick, &args(&reach));
 }
 
 /// Every file under `dir`.

@@ -3,7 +3,8 @@
 //!
 //! The controller keeps a reference tool pose and a desired joint vector `q_des` whose own
 //! forward kinematics follows that reference. The servos get `q_des` plus velocity and inertia
-//! feed-forward, `ctrl = q_des + (kv dq_des + M ddq_des) / kp`, which is exact for MuJoCo's
+//! feed-forward, `ctrl = q_des + ((kv + d) dq_des + M ddq_des) / kp` (`d` the joint's own
+//! damping, which the servo would otherwise fight with a lag), which is exact for MuJoCo's
 //! affine position servo: the arm tracks its trajectory as a real arm's model-based joint
 //! controller does, instead of lagging and settling with the servo's slow kp/kv time constant.
 
@@ -79,6 +80,7 @@ pub struct Arm {
     kin: Kinematics,
     limits: ArmLimits,
     kp: Joints,
+    /// The servo's velocity gain plus the joint's damping: both oppose the joint's speed.
     kv: Joints,
     rest: Joints,
     q_des: Joints,
@@ -96,9 +98,13 @@ pub struct Arm {
 impl Arm {
     pub fn new(scene: &Scene, limits: ArmLimits) -> Self {
         let m = &scene.model;
-        // Servo gains: gainprm[0] = kp, biasprm[2] = -kv.
+        // Servo gains: gainprm[0] = kp, biasprm[2] = -kv. Without the damping term a joint
+        // turning at speed lags by d dq / kp, which it makes up after a stop at the servo's
+        // slow kp/kv rate (~100 ms for 1e-3 rad/s at 0.28 rad/s).
         let kp = Joints::from_fn(|i, _| m.actuator_gainprm()[scene.arm_act[i]][0]);
-        let kv = Joints::from_fn(|i, _| -m.actuator_biasprm()[scene.arm_act[i]][2]);
+        let kv = Joints::from_fn(|i, _| {
+            -m.actuator_biasprm()[scene.arm_act[i]][2] + m.dof_damping()[scene.arm_dof[i]]
+        });
         let mut kin = Kinematics::new(scene, 0.01);
         let rest = Joints::from(REST_POSTURE);
         let reference = kin.tcp(&rest);
@@ -340,7 +346,12 @@ impl Arm {
         let qdd = (qd - self.qd_des) / dt;
         self.qd_des = qd;
         let torque = mass * qdd;
-        std::array::from_fn(|i| self.q_des[i] + (self.kv[i] * qd[i] + torque[i]) / self.kp[i])
+        // The servo acts over the coming step, from where the joints should be now (`q_old`)
+        // at the step's velocity `qd`. Aiming at the step's end instead (`q_des`) puts the arm
+        // one step ahead of its reference, dq * dt past it when the reference stops, which it
+        // then crawls back at the servo's slow kp/kv rate (0.27 rad/s: 4.5e-4 rad, 155 ms to
+        // fall under 1e-3 rad/s).
+        std::array::from_fn(|i| q_old[i] + (self.kv[i] * qd[i] + torque[i]) / self.kp[i])
     }
 
     /// Moves the reference pose along the current motion; returns its velocity (feed-forward).

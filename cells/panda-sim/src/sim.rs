@@ -27,6 +27,11 @@ pub enum SimEvent {
     Contact(String),
 }
 
+/// Cell time clear of the table before a touch faults the arm again after a recovery. A hand
+/// held against the table touches, parts and touches again a few steps apart; re-arming on
+/// the first clear step faulted the recovery move as it began.
+const REARM_S: f64 = 0.06;
+
 pub struct Sim {
     pub scene: Scene,
     data: MjData<Arc<MjModel>>,
@@ -36,7 +41,11 @@ pub struct Sim {
     renderers: Renderers,
     steps: u64,
     dt: f64,
-    contact_armed: bool,
+    /// Steps the robot has been clear of the table since the last touch; the check is armed
+    /// from `rearm_steps` on ([`REARM_S`]: a hand resting on the table flickers in and out of
+    /// contact).
+    clear_steps: u32,
+    rearm_steps: u32,
     parked: Vec<bool>,
     frame_seq: u64,
     mass_buf: Vec<f64>,
@@ -71,7 +80,8 @@ impl Sim {
             renderers: Renderers::default(),
             steps: 0,
             dt,
-            contact_armed: true,
+            clear_steps: u32::MAX,
+            rearm_steps: (REARM_S / dt).round() as u32,
             parked: vec![false; n],
             frame_seq: 0,
             mass_buf: Vec::new(),
@@ -137,7 +147,7 @@ impl Sim {
         }
         self.arm.reset(self.home_q);
         self.gripper.reset(width);
-        self.contact_armed = true;
+        self.clear_steps = u32::MAX;
         self.hold_ctrl();
         self.data.forward();
         Ok(())
@@ -267,7 +277,7 @@ impl Sim {
         let q = self.arm_q();
         self.arm.recover(q);
         // Re-arm the contact check only once the robot is clear of the table.
-        self.contact_armed = false;
+        self.clear_steps = 0;
     }
 
     // ---- stepping ----
@@ -345,15 +355,15 @@ impl Sim {
             })
         });
         match touching {
-            Some(body) if self.contact_armed => {
-                self.contact_armed = false;
+            Some(body) if self.clear_steps >= self.rearm_steps => {
+                self.clear_steps = 0;
                 let q = self.arm_q();
                 let reason = format!("{body} touched the table");
                 self.arm.fault(reason.clone(), q);
                 events.push(SimEvent::Contact(reason));
             }
-            None => self.contact_armed = true,
-            _ => {}
+            None => self.clear_steps = self.clear_steps.saturating_add(1),
+            Some(_) => self.clear_steps = 0,
         }
     }
 
