@@ -130,9 +130,12 @@ impl Growth {
         })
     }
 
-    /// The largest value after the warm-up over the value after it, less one.
+    /// The largest value after the warm-up over the first third's median, less one: a
+    /// transient high against what the process settled at. (Against the one sample that ends
+    /// the warm-up, itself of the ±15% scatter, a host whose memory fell 21% over the picks
+    /// read as a 36% peak: 85.6 MB over a low sample of 62.9, the first third's median 82.0.)
     pub fn ratio(&self) -> f64 {
-        self.max / self.after_warm_up - 1.0
+        self.max / self.early - 1.0
     }
 
     /// The last third's median over the first third's, less one: growth, not a high sample.
@@ -271,11 +274,22 @@ mod tests {
     #[test]
     fn a_transient_high_is_a_peak_not_a_trend_and_a_climb_is_both() {
         let noisy = Growth::of(&[80.0, 79.0, 80.0, 87.0, 79.0, 80.0, 79.0, 81.0, 80.0, 80.0], 2).unwrap();
-        assert!(noisy.ratio() > 0.09 && noisy.trend().abs() < 0.02, "{noisy:?}");
+        assert!(noisy.ratio() > 0.08 && noisy.trend().abs() < 0.02, "{noisy:?}");
         let climb: Vec<f64> = (0..20).map(|i| 100.0 + 3.0 * i as f64).collect();
         let g = Growth::of(&climb, 5).unwrap();
-        assert!(g.trend() > 0.2 && g.ratio() > 0.3, "{g:?}");
+        assert!(g.trend() > 0.2 && g.ratio() > 0.25, "{g:?}");
         assert!(g.rise_low > 0.3, "{g:?}");
+    }
+
+    /// The suite's soak with an evaluation running beside it: the warm-up ended on a low
+    /// sample, then memory fell over the picks. Not a peak.
+    #[test]
+    fn a_warm_up_that_ends_on_a_low_sample_makes_no_peak() {
+        let fell = [
+            70.0, 75.0, 62.9, 82.0, 85.6, 80.0, 78.0, 70.0, 66.0, 63.0, 62.0, 64.0,
+        ];
+        let g = Growth::of(&fell, 3).unwrap();
+        assert!(g.ratio() < 0.1 && g.trend() < -0.15, "{g:?}");
     }
 
     /// The short soak's samples of one run (host MB, picks 13-24): they scatter 62-90 MB, and
