@@ -13,7 +13,7 @@ config:                            # a step's `config`, e.g. '{rotation_max_deg:
     rotation_step_deg: {type: number, minimum: 0, description: between two candidate rotations, degrees}
     confidence_floor: {type: number, description: below this score the target counts as not seen}
     keep_floor: {type: number, description: below this score a tracked target counts as lost}
-    hysteresis: {type: number, minimum: 0, description: a turned view must beat the unturned one by this much}
+    hysteresis: {type: number, minimum: 0, description: views this close to the best score at neighbouring turns are one plateau; its middle wins}
     tolerance_px: {type: number, exclusiveMinimum: 0, description: centred means this close to the image centre, pixels}
     track_radius_px: {type: number, minimum: 0, description: tracking searches this far around the last sighting, pixels; 0 the whole frame}
     inference: {enum: [auto, host, wasm], description: "the host's inference (host), tract inside the sandbox (wasm), or the host's where it can (auto)"}

@@ -4,15 +4,17 @@
 //! hands this module, per rotation, its best score and where in the image it lies. The
 //! controller then decides:
 //! - not seen: every score is below the confidence floor (do not chase noise);
-//! - the rotation: the unrotated view wins unless another beats it by `hysteresis` (so the
-//!   decision does not flip between two near-equal views every tick);
+//! - the rotation: the middle of the plateau around the highest score (the rotations next to
+//!   it that score within `hysteresis` of it), the unrotated view on a tie (so the decision
+//!   does not flip between two near-equal views every tick, and a score that saturates over
+//!   several rotations points at their middle, not at the first of them);
 //! - the direction: from the image centre to the winner's peak;
 //! - aligned: the peak within `tolerance_px` of the centre and the unrotated view winning.
 //!
 //! Once the target is seen, a plugin may track it: score only a window around the last
-//! sighting (`track_radius_px`) and only the unrotated view and the rotations next to the last
-//! winner (`tracking_rotations`), since between two frames the target moves a few pixels and
-//! turns a few degrees. It goes back to the whole frame and every rotation when it loses it.
+//! sighting (`track_radius_px`) and only the unrotated view, the last winner's rotation and
+//! the half steps beside it (`tracking_rotations`), since between two frames the target moves
+//! a few pixels and turns a degree or two. It goes back to the whole frame and every rotation when it loses it.
 //! A tracked target stays seen down to a lower score (`keep_floor`) than it takes to find it
 //! (`confidence_floor`): GraspNet's score on a block dips as the block turns between two
 //! candidates, and a whole search then may settle on something the network has never been
@@ -31,7 +33,7 @@ pub struct ServoConfig {
     pub confidence_floor: f32,
     /// Below this score a tracked target counts as lost (at most `confidence_floor`).
     pub keep_floor: f32,
-    /// A rotated view must beat the unrotated one by this much to win.
+    /// Views within this much of the highest score are a plateau; its middle wins.
     pub hysteresis: f32,
     /// Centred means the peak is this close to the image centre, pixels.
     pub tolerance_px: f32,
@@ -89,22 +91,22 @@ impl ServoConfig {
         r
     }
 
-    /// While tracking a target last seen turned `last_deg`: the unrotated view first, then the
-    /// candidate rotations one step either side of `last_deg`, and `last_deg` itself (a
-    /// half-step rotation is no candidate).
+    /// While tracking a target last seen turned `last_deg`: the unrotated view first, then
+    /// `last_deg` and the rotations half a step either side of it, within the search's range.
+    /// GraspNet answers a turn only within about 4 degrees (its positives are turned up to 5,
+    /// its negatives from 8): as the wrist turns the target from one candidate towards the
+    /// next, views a whole step apart both fade midway, and the unrotated view (a cross
+    /// turned 45 degrees, an X, scored 0.6 by one training) won on what it half resembled.
     pub fn tracking_rotations(&self, last_deg: f32) -> Vec<f32> {
-        let near = self.rotation_step_deg * 1.001;
         let mut r = vec![0.0];
-        let candidates = self.rotations();
-        if last_deg != 0.0 && !candidates.contains(&last_deg) {
-            r.push(last_deg);
+        if self.rotation_step_deg > 0.0 {
+            let half = self.rotation_step_deg / 2.0;
+            for a in [last_deg, last_deg - half, last_deg + half] {
+                if a.abs() <= self.rotation_max_deg + 1e-3 && !r.contains(&a) {
+                    r.push(a);
+                }
+            }
         }
-        r.extend(
-            candidates
-                .into_iter()
-                .skip(1)
-                .filter(|a| (a - last_deg).abs() <= near),
-        );
         r
     }
 
@@ -178,15 +180,10 @@ pub fn decide(config: &ServoConfig, candidates: &[Candidate], width: u32, height
         score: candidates.iter().map(|c| c.score).fold(0.0, f32::max),
         winner: 0,
     };
-    let Some(unrotated) = candidates.first() else {
+    if candidates.is_empty() {
         return not_seen;
-    };
-    let (best, _) = candidates.iter().enumerate().skip(1).fold(
-        (0, unrotated.score + config.hysteresis),
-        |(bi, bs), (i, c)| {
-            if c.score > bs { (i, c.score) } else { (bi, bs) }
-        },
-    );
+    }
+    let best = plateau_middle(candidates, config.hysteresis, config.rotation_step_deg);
     let w = &candidates[best];
     if w.score < config.confidence_floor {
         return not_seen;
@@ -204,6 +201,52 @@ pub fn decide(config: &ServoConfig, candidates: &[Candidate], width: u32, height
         score: w.score,
         winner: best,
     }
+}
+
+/// The winner: the candidate nearest the middle of the plateau around the highest score, the
+/// rotations next to it (no gap wider than `step` degrees) that score within `hysteresis` of
+/// it; the unrotated view on a tie. GraspNet's score saturates near 1 for several candidates
+/// around the block's turn (the teal pentagon: 0.98 unrotated, 1.00 at 5-15 degrees, 0.99 at
+/// 20, turned 10.3), and the highest of them, or the unrotated one, is then a step off.
+fn plateau_middle(candidates: &[Candidate], hysteresis: f32, step: f32) -> usize {
+    let top = (0..candidates.len()).fold(0, |b, i| {
+        if candidates[i].score > candidates[b].score {
+            i
+        } else {
+            b
+        }
+    });
+    let floor = candidates[top].score - hysteresis;
+    let mut order: Vec<usize> = (0..candidates.len()).collect();
+    order.sort_by(|&a, &b| candidates[a].rotation_deg.total_cmp(&candidates[b].rotation_deg));
+    let at = order.iter().position(|&i| i == top).expect("top is a candidate");
+    let (mut lo, mut hi) = (at, at);
+    let joins = |a: usize, b: usize| {
+        let (a, b) = (&candidates[order[a]], &candidates[order[b]]);
+        b.score >= floor && (b.rotation_deg - a.rotation_deg).abs() <= step + 1e-3
+    };
+    while lo > 0 && joins(lo, lo - 1) {
+        lo -= 1;
+    }
+    while hi + 1 < order.len() && joins(hi, hi + 1) {
+        hi += 1;
+    }
+    let middle = (candidates[order[lo]].rotation_deg + candidates[order[hi]].rotation_deg) / 2.0;
+    let off = |i: usize| (candidates[i].rotation_deg - middle).abs();
+    order[lo..=hi]
+        .iter()
+        .copied()
+        .min_by(|&a, &b| {
+            // Nearest the middle; on a tie the unrotated view (index 0), then the higher score.
+            if (off(a) - off(b)).abs() > 1e-3 {
+                off(a).total_cmp(&off(b))
+            } else {
+                a.min(1)
+                    .cmp(&b.min(1))
+                    .then(candidates[b].score.total_cmp(&candidates[a].score))
+            }
+        })
+        .expect("the plateau holds the top")
 }
 
 #[cfg(test)]
@@ -228,17 +271,17 @@ mod tests {
     }
 
     #[test]
-    fn tracking_keeps_the_unrotated_view_and_the_last_winners_neighbours() {
+    fn tracking_keeps_the_unrotated_view_the_last_winner_and_the_half_steps_beside_it() {
         let cfg = ServoConfig::default();
-        assert_eq!(cfg.tracking_rotations(0.0), [0.0, -10.0, 10.0]);
-        assert_eq!(cfg.tracking_rotations(30.0), [0.0, 20.0, 30.0, 40.0]);
-        assert_eq!(cfg.tracking_rotations(-50.0), [0.0, -40.0, -50.0]);
+        assert_eq!(cfg.tracking_rotations(0.0), [0.0, -5.0, 5.0]);
+        assert_eq!(cfg.tracking_rotations(30.0), [0.0, 30.0, 25.0, 35.0]);
+        assert_eq!(cfg.tracking_rotations(-50.0), [0.0, -50.0, -45.0]);
+        assert_eq!(cfg.tracking_rotations(5.0), [0.0, 5.0, 10.0]);
         let fixed = ServoConfig {
             rotation_max_deg: 0.0,
             ..Default::default()
         };
         assert_eq!(fixed.tracking_rotations(0.0), [0.0]);
-        assert_eq!(cfg.tracking_rotations(25.0), [0.0, 25.0, 20.0, 30.0]);
     }
 
     #[test]
@@ -283,6 +326,28 @@ mod tests {
         let d = decide(&cfg, &clear, 640, 480);
         assert_eq!((d.winner, d.yaw_deg, d.aligned), (1, 10.0, false));
         assert_eq!(d.du, -19.5);
+    }
+
+    #[test]
+    fn a_saturated_score_points_at_the_middle_of_its_plateau() {
+        let cfg = ServoConfig::default();
+        let at = |r: f32, s: f32| c(r, s, 319.5, 239.5);
+        // The teal pentagon turned 10.3 degrees (dev layout 118, whole search).
+        let whole = [
+            at(0.0, 0.98),
+            at(-10.0, 0.83),
+            at(10.0, 1.0),
+            at(-20.0, 0.63),
+            at(20.0, 0.99),
+        ];
+        assert_eq!(decide(&cfg, &whole, 640, 480).yaw_deg, 10.0);
+        // A plateau runs only over neighbouring rotations: the unrotated view, 25 degrees
+        // from the tracked ones, is not part of theirs.
+        let tracked = [at(0.0, 0.99), at(30.0, 1.0), at(25.0, 1.0), at(35.0, 0.99)];
+        assert_eq!(decide(&cfg, &tracked, 640, 480).yaw_deg, 30.0);
+        // Even, the middle falls between two: the unrotated view wins the tie.
+        let even = [at(0.0, 0.99), at(-5.0, 0.95), at(5.0, 1.0)];
+        assert_eq!(decide(&cfg, &even, 640, 480).winner, 0);
     }
 
     #[test]

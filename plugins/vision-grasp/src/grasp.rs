@@ -5,8 +5,9 @@
 //! of the demonstrated orientation, so every candidate rotation needs its own map.
 //!
 //! That whole search runs when the target is not being tracked. Once seen, a step scores only
-//! a window around the last sighting (its centre cell on it), turned by the unrotated view and
-//! the rotations next to the last winner (`ServoConfig::tracking_rotations`): a few small
+//! a window around the last sighting (its centre cell on it, moved first as far as the image
+//! moved since the last frame: crate::follow), turned by the unrotated view, the last winner's
+//! rotation and the half steps beside it (`ServoConfig::tracking_rotations`): a few small
 //! windows instead of eleven whole frames. A step that loses the target there looks at the
 //! same window at every candidate and half-step rotation (the block has not gone far in a
 //! frame; GraspNet answers a turn only within about 5 degrees), then searches
@@ -21,6 +22,7 @@
 //! frame, with a first step's windows, so that a pick's first step does not pay what a first
 //! use costs (plans, buffers, memory).
 
+use crate::follow::Patch;
 use crate::maps::{Inference, Map, Maps};
 use crate::meta::ModelMeta;
 use crate::net::{Net, Onnx};
@@ -36,6 +38,8 @@ pub struct Grasp {
     rotations: Vec<f32>,
     /// The last sighting: where (frame pixels) and how turned.
     track: Option<Candidate>,
+    /// The frame around the last sighting, to find where it went in the next (crate::follow).
+    patch: Option<Patch>,
     /// Whole searches in a row that saw nothing.
     misses: usize,
 }
@@ -86,6 +90,7 @@ impl Grasp {
             servo,
             rotations,
             track: None,
+            patch: None,
             misses: 0,
         };
         if let Some((w, h)) = frame_size {
@@ -140,17 +145,21 @@ impl Grasp {
     pub fn step(&mut self, width: usize, height: usize, rgb: &[u8]) -> Result<Outcome, String> {
         let planes = Pixels::new(&self.meta, width, height, rgb)?;
         let tracking = self.servo.track_radius_px > 0.0;
-        if let Some(last) = self.track.take() {
+        if let Some(mut last) = self.track.take() {
+            if let Some(at) = self.patch.take().and_then(|p| p.find(rgb, width, height)) {
+                (last.u, last.v) = at;
+            }
             // Lost at the turns next to the last, the block is still where it was a frame
             // ago: look there at every turn before looking everywhere.
             for rotations in [self.near_turns(last.rotation_deg), self.every_turn()] {
                 let o = self.around(&planes, last, rotations)?;
                 if o.decision.seen {
-                    self.track = Some(o.candidates[o.winner]);
+                    self.follow(&o, rgb, width, height);
                     return Ok(o);
                 }
             }
         }
+        self.patch = None;
         let whole = self.whole(&planes)?;
         self.misses = if whole.decision.seen { 0 } else { self.misses + 1 };
         if !(tracking && whole.decision.seen) {
@@ -161,8 +170,15 @@ impl Grasp {
         if !refined.decision.seen {
             return Ok(whole);
         }
-        self.track = Some(refined.candidates[refined.winner]);
+        self.follow(&refined, rgb, width, height);
         Ok(refined)
+    }
+
+    /// Tracks the winner of a step that saw the target, from this frame to the next.
+    fn follow(&mut self, o: &Outcome, rgb: &[u8], width: usize, height: usize) {
+        let c = o.candidates[o.winner];
+        self.track = Some(c);
+        self.patch = Patch::cut(rgb, width, height, (c.u, c.v));
     }
 
     /// Every rotation of the whole frame, turned about its centre: the candidates, or after

@@ -6,6 +6,7 @@
 //! (`vision_servo::ServoConfig`), empty for the defaults.
 
 pub mod dense;
+pub mod follow;
 pub mod grasp;
 pub mod maps;
 pub mod meta;
