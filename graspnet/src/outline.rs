@@ -8,13 +8,16 @@
 
 use crate::frame::Frame;
 use crate::model::CROP;
-use crate::symmetry::{object_mask, table_chroma};
+use crate::symmetry::{object_mask_near, table_chroma};
 
 /// Segments smaller than this many pixels are nothing.
 const MIN_PIXELS: usize = 50;
 /// The turns searched around the expected one, and the shifts (px) around the centroids.
 const TURN_STEP: f32 = 2.0;
 const SHIFT_PX: i32 = 3;
+/// The segment is the object nearest the place within this (px): a servo aligned at the edge
+/// of the cross (a map peak on an arm) had a gap between two arms under the camera's centre.
+const SEED_REACH_PX: f32 = 8.0;
 
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct Likeness {
@@ -48,7 +51,7 @@ struct Segment {
 }
 
 fn segment(frame: &Frame, at: (f32, f32), angle: f32) -> Segment {
-    let mask = object_mask(frame, table_chroma(frame), at.0, at.1, angle);
+    let mask = object_mask_near(frame, table_chroma(frame), at.0, at.1, angle, SEED_REACH_PX);
     let mut crop = vec![0.0; 3 * CROP * CROP];
     crate::frame::crop_into(frame, at.0, at.1, angle, &mut crop);
     let n = CROP * CROP;

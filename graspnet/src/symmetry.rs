@@ -140,6 +140,20 @@ pub fn table_chroma(frame: &Frame) -> [f32; 2] {
 /// The object at the centre of the crop at `angle`: pixels whose chromaticity differs from the
 /// table's, connected to the centre, inside the inscribed disc.
 pub fn object_mask(frame: &Frame, table: [f32; 2], cu: f32, cv: f32, angle: f32) -> Vec<bool> {
+    object_mask_near(frame, table, cu, cv, angle, 0.0)
+}
+
+/// The same, connected to the object pixel nearest the centre within `reach` px: a view
+/// aligned at a block's edge can have table (a gap between two arms of the cross) at its very
+/// centre and the block a few pixels off.
+pub fn object_mask_near(
+    frame: &Frame,
+    table: [f32; 2],
+    cu: f32,
+    cv: f32,
+    angle: f32,
+    reach: f32,
+) -> Vec<bool> {
     let mut crop = vec![0.0; 3 * CROP * CROP];
     crop_into(frame, cu, cv, angle, &mut crop);
     let n = CROP * CROP;
@@ -155,12 +169,19 @@ pub fn object_mask(frame: &Frame, table: [f32; 2], cu: f32, cv: f32, angle: f32)
             ((c[0] - table[0]).powi(2) + (c[1] - table[1]).powi(2)).sqrt() > CHROMA_DISTANCE
         })
         .collect();
-    // Keep the connected region at the centre.
+    // Keep the connected region at the centre, or nearest it within reach.
     let mut mask = vec![false; n];
-    let start = c0 as usize * CROP + c0 as usize;
-    if !object[start] {
+    let r = reach.max(0.0).floor() as i64;
+    let (cx, cy) = (c0 as i64, c0 as i64);
+    let nearest = (-r..=r)
+        .flat_map(|dy| (-r..=r).map(move |dx| (dx, dy)))
+        .filter(|(dx, dy)| (dx * dx + dy * dy) as f32 <= reach * reach)
+        .map(|(dx, dy)| (dx * dx + dy * dy, ((cy + dy) * CROP as i64 + cx + dx) as usize))
+        .filter(|&(_, k)| object[k])
+        .min();
+    let Some((_, start)) = nearest else {
         return mask;
-    }
+    };
     // (An object whose centroid is off the crop centre still covers the centre: a few pixels.)
     let mut stack = vec![start];
     mask[start] = true;

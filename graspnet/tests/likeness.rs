@@ -1,5 +1,6 @@
 //! Likeness: look-alikes get more of the other-object negatives (the red cuboid for the red
-//! cube), and an outline compared beside its object says where the grasp point is.
+//! cube), and an outline compared beside its object (on it, or just off it) says where the
+//! grasp point is.
 
 use graspnet::demo::load_all;
 use graspnet::likeness::draw_weights;
@@ -31,11 +32,15 @@ fn the_look_alike_is_drawn_most_and_no_object_is_left_out() {
 fn the_outline_beside_the_object_points_at_the_grasp() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/demos");
     let demos = load_all(&root).unwrap();
-    // Places on each block in its demonstration (the compared segment is the one under the place): along the L's
-    // arms, the cross's arms (where the servo aligned on it), the cube's corners.
+    // Places on each block in its demonstration (the compared segment is the one under the
+    // place, or nearest it within 8 px): along the L's arms, the cross's arms (where the servo
+    // aligned on it) and the gap between two of them (5 px off both), the cube's corners.
     let places: [(&str, &[(f32, f32)]); 3] = [
         ("purple_l", &[(0.0, 0.0), (8.0, -6.0), (-9.0, 7.0)]),
-        ("orange_cross", &[(0.0, -28.0), (26.0, 0.0), (-10.0, 8.0)]),
+        (
+            "orange_cross",
+            &[(0.0, -28.0), (26.0, 0.0), (-10.0, 8.0), (22.0, 22.0)],
+        ),
         ("red_cube", &[(20.0, -15.0), (-18.0, 16.0)]),
     ];
     for (name, places) in places {

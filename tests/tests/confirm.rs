@@ -2,8 +2,8 @@
 //! lies under the camera is not shaped or coloured like the taught object (its look-alike
 //! lies there), and after the grasp when what the fingers hold is not as wide as the taught
 //! object or not of its colour (the in-palm camera sees nothing but the held block's face).
-//! A servo that stopped beside the block (on an arm of the cross) is centred on its grasp
-//! point from its outline before that check.
+//! A servo that stopped beside the block (on an arm of the cross), or turned to the wrong view
+//! of it, is centred and turned onto its grasp from its outline before that check.
 
 use cell_protocol::Placement;
 use e2e::{Sim, T, Workspace, cellhost_run, run};
@@ -110,7 +110,7 @@ fn holding_a_block_of_another_width_or_colour_fails_the_pick() {
 }
 
 #[test]
-fn a_servo_aligned_on_an_arm_of_the_cross_is_centred_on_its_grasp_point() {
+fn a_servo_aligned_on_an_arm_of_the_cross_or_at_the_wrong_turn_is_centred_on_its_grasp() {
     let sim = Sim::start("lockstep");
     let c = sim.client();
     let ws = Workspace::new();
@@ -148,4 +148,37 @@ fn a_servo_aligned_on_an_arm_of_the_cross_is_centred_on_its_grasp_point() {
     let off_mm = 1e3 * (x - gx).hypot(y - gy);
     assert!(off_mm <= 2.0, "the tool is {off_mm:.1} mm from the taught grasp");
     assert!(z > 0.3, "it looked from the hover height: z {z:.3}");
+
+    // The cross turned 40 degrees where it was taught, the wrist as taught: what a servo that
+    // aligned on the wrong view leaves (a cross turned about 45 degrees is an X).
+    let turned = graspnet::demo::ObjectPlace {
+        yaw_deg: cross.yaw_deg + 40.0,
+        ..cross
+    };
+    c.sim_place(vec![at("orange_cross", turned)], T).unwrap();
+    let hover = "  - {call: load_demo, with: {object: orange_cross}, bind: demo}\n  - {call: move_to, with: {pose: \"${demo.hover_pose}\"}}\n";
+    let check = ws.program(
+        "turned-check",
+        &format!("{hover}  - {{call: check_target, with: {{object: orange_cross}}}}\n"),
+    );
+    let refused = run(cellhost_run(&check, &sim, &[]));
+    assert_eq!(refused.status.code(), Some(3), "{}", refused.log);
+    assert!(refused.log.contains("is not orange_cross"), "{}", refused.log);
+    let centre = ws.program(
+        "turned-centre",
+        &format!(
+            "{hover}  - {{call: centre_on, with: {{object: orange_cross}}}}\n  - {{call: check_target, with: {{object: orange_cross}}}}\n"
+        ),
+    );
+    let centred = run(cellhost_run(&centre, &sim, &[]));
+    assert!(centred.status.success(), "{}", centred.log);
+    assert!(centred.log.contains("turned there"), "{}", centred.log);
+    // The wrist turned with the cross, give or take the cross's quarter-turn symmetry.
+    let hover_yaw = cell_protocol::Pose(demo.record.hover_pose).yaw();
+    let turn = (c.fresh_state(T).unwrap().ee_pose.yaw() - hover_yaw).to_degrees();
+    let off = (turn - 40.0 + 45.0).rem_euclid(90.0) - 45.0;
+    assert!(
+        off.abs() <= 3.0,
+        "the wrist turned {turn:.1} deg for a cross turned 40"
+    );
 }

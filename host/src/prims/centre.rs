@@ -6,8 +6,13 @@
 //! (graspnet::outline's `grasp_shift_px`); the tool moves over it, at the same height and
 //! turn, and looks again. A block wider than the compared crop is cut off at its far side,
 //! which pulls the measure short, so a few moves converge rather than one.
+//!
+//! The turn likewise: where the outline fits no turn near the wrist's (the servo turned to a
+//! view the network wrongly preferred: the orange cross turned 45 degrees, an X, which one
+//! training scored 0.6 unturned), it is fitted at every turn, and an outline that matches
+//! there as well as `check_target` asks turns the wrist to it, on the way to the grasp point.
 
-use super::confirm::{COLOUR_MAX, demo, frame_now, likeness};
+use super::confirm::{COLOUR_MAX, OUTLINE_MIN, demo, frame_now, likeness, likeness_any_turn};
 use super::servo::image_to_table;
 use crate::ctx::{Ctx, T};
 use crate::value::{Args, Value, record};
@@ -35,6 +40,29 @@ pub fn centre_on(ctx: &mut Ctx, args: &Args) -> anyhow::Result<Option<Value>> {
             ctx.report.log("  nothing but table at the centre: not moved");
             break;
         };
+        let ee = ctx.state_now()?.ee_pose;
+        if l.iou < OUTLINE_MIN
+            && moves < MAX_MOVES
+            && let Some(t) = likeness_any_turn(&demo, &view)
+            && t.iou >= OUTLINE_MIN
+            && t.colour_distance <= COLOUR_MAX
+        {
+            // The gripper grasps the same turned half a revolution: the shorter way round.
+            let turn = (t.turn_deg + 90.0).rem_euclid(180.0) - 90.0;
+            let [du, dv] = t.grasp_shift_px;
+            let [x, y] = image_to_table(du as f64, dv as f64, &ee, &ctx.config);
+            let yaw = ee.yaw() + (turn as f64).to_radians();
+            ctx.cell
+                .move_to(Pose::top_down([x, y, ee.xyz()[2]], yaw), Some(SPEED), T)?;
+            moves += 1;
+            ctx.report.log(format!(
+                "  {object}'s outline fits {:.2} at the wrist's turn, {:.2} turned {turn:+.0} deg: turned there, its grasp point {:.1} px off",
+                l.iou,
+                t.iou,
+                du.hypot(dv)
+            ));
+            continue;
+        }
         let [du, dv] = l.grasp_shift_px;
         let off = du.hypot(dv);
         if off <= CENTRED_PX || moves == MAX_MOVES {
@@ -50,7 +78,6 @@ pub fn centre_on(ctx: &mut Ctx, args: &Args) -> anyhow::Result<Option<Value>> {
             ));
             break;
         }
-        let ee = ctx.state_now()?.ee_pose;
         let [x, y] = image_to_table(du as f64, dv as f64, &ee, &ctx.config);
         let to = Pose::top_down([x, y, ee.xyz()[2]], ee.yaw());
         ctx.cell.move_to(to, Some(SPEED), T)?;

@@ -51,6 +51,24 @@ pub(super) fn likeness(demo: &Demo, view: &Frame) -> Option<Likeness> {
         .max_by(|a, b| a.iou.total_cmp(&b.iou))
 }
 
+/// The same at any turn of the view: where the servo turned the wrist to a view the network
+/// wrongly preferred (a cross turned 45 degrees is an X, which one training's map scored 0.6
+/// unturned), the outline still says how the object lies.
+///
+/// Every sixth degree round, then the best of them to the nearest two.
+pub(super) fn likeness_any_turn(demo: &Demo, view: &Frame) -> Option<Likeness> {
+    let at =
+        |turn: f32, slack: f32| graspnet::outline::compare(&demo.frame, view, view.centre(), turn, slack);
+    let coarse = (-30..30)
+        .filter_map(|k| at(k as f32 * ANY_TURN_STEP_DEG, 0.0))
+        .max_by(|a, b| a.iou.total_cmp(&b.iou))?;
+    at(coarse.turn_deg, ANY_TURN_STEP_DEG)
+}
+
+/// The coarse turns' spacing: one of them lies within 3 degrees of any turn, and the fine
+/// pass looks 6 degrees either side of the best.
+const ANY_TURN_STEP_DEG: f32 = 6.0;
+
 pub fn check_target(ctx: &mut Ctx, args: &Args) -> anyhow::Result<Option<Value>> {
     let object = args.str("object");
     let demo = demo(ctx, object)?;
