@@ -14,14 +14,20 @@
 //! - its own frame, turned: a cell on a part of the target (away from its centre) must score
 //!   less than the target does in the same view, by a margin, so that the search picks the
 //!   target; beyond the target's parts, on its neighbours and the table, no cell may score
-//!   above the floor.
+//!   above the floor;
+//! - its own frame, turned clearly away from every orientation that looks as demonstrated:
+//!   the target's centre must score less than it does unturned, by the same margin, so that
+//!   the search can tell the turn. A teal pentagon model that scored 0.91-0.98 at every turn
+//!   of its own frame passed the rest of the check and missed 18 of 40 dev scenes, 16 of
+//!   them with the unrotated view's answer, up to 35 degrees off (docs/evaluation.md).
 //!
 //! The same check runs on an exported model (`graspnet verify`), so a model on disk can be
 //! checked after the fact.
 
 use crate::demo::Demo;
-use crate::frame::Frame;
+use crate::frame::{Frame, crop_into};
 use crate::map::ActivationMap;
+use crate::model::CROP;
 use crate::seen::Seen;
 use crate::symmetry::{Symmetry, wrap};
 use rayon::prelude::*;
@@ -45,6 +51,12 @@ const PARTIAL_PX: f32 = 90.0;
 /// this much below the target's own answer in the same view (the servo's hysteresis between
 /// rotations is 0.02; this leaves room for the target's score to dip as it turns).
 pub const OWN_MARGIN: f32 = 0.1;
+/// A view of the own frame turned this far from every symmetric orientation (a right answer's
+/// reach and hard negative mining's clearance, crate::hard) shows the target turned.
+pub const TURNED_DEG: f32 = RIGHT_DEG + crate::hard::CLEAR;
+/// How far from the own frame's centre, and how densely, a turned target is read (px).
+const NEAR_PX: f32 = 4.0;
+const NEAR_STEP: f32 = 2.0;
 /// Farther than this from the target's centre, a cell of its own frame is not the target:
 /// the sampler's other objects lie within the same distance of theirs (crate::sampler).
 const OFF_TARGET_PX: f32 = 40.0;
@@ -62,6 +74,9 @@ pub enum Looks {
     OffTarget,
     /// Something in another frame that is neither table nor the target's colour.
     Elsewhere,
+    /// Its own frame turned clearly away, at the target's centre, scoring nearly as high as
+    /// the target unturned: the search cannot tell the turn.
+    Turned,
 }
 
 /// A cell the labels call a negative that scores above [`FLOOR`].
@@ -123,6 +138,7 @@ impl Verdict {
                     Looks::Other(o) => o.clone(),
                     Looks::OffTarget => "a part of it, nearly as high as its centre".to_string(),
                     Looks::Elsewhere => "another object".to_string(),
+                    Looks::Turned => "itself turned, nearly as high as unturned".to_string(),
                 },
                 m.frame,
                 m.at[0],
@@ -132,6 +148,67 @@ impl Verdict {
         }
         s
     }
+}
+
+/// The target's centre in its own frame turned clearly away (`TURNED_DEG` from every
+/// symmetric orientation), scoring nearly as high as unturned. Read at every point within
+/// `NEAR_PX` of the centre, `NEAR_STEP` apart: the servo's map has a cell every 8 px, so a
+/// first answer can come from anywhere within 4 px of a point, and a turned target may peak a
+/// few pixels off its centre (the teal pentagon above: 0.36-0.85 on the 16 px map's centre
+/// cell, 0.91-0.93 within 4 px of it).
+fn turned_mistakes(
+    map_of: &(impl Fn(&Frame) -> ActivationMap + Sync),
+    own: &View,
+    symmetry: &Symmetry,
+) -> Vec<Mistake> {
+    let centre = own.frame.centre();
+    let best_near = |turn: f32| -> (f32, (f32, f32)) {
+        let steps = (NEAR_PX / NEAR_STEP) as i32;
+        let mut best = (0.0, centre);
+        for dy in -steps..=steps {
+            for dx in -steps..=steps {
+                let at = (centre.0 + dx as f32 * NEAR_STEP, centre.1 + dy as f32 * NEAR_STEP);
+                let mut data = vec![0.0; 3 * CROP * CROP];
+                crop_into(own.frame, at.0, at.1, turn, &mut data);
+                let cell = Frame {
+                    width: CROP,
+                    height: CROP,
+                    data,
+                };
+                let score = map_of(&cell).data[0];
+                if score > best.0 {
+                    best = (score, at);
+                }
+            }
+        }
+        best
+    };
+    let turns: Vec<f32> = own
+        .turns
+        .iter()
+        .copied()
+        .filter(|&t| t == 0.0 || symmetry.distance(t) >= TURNED_DEG)
+        .collect();
+    // Per turn: the best score near the centre, and where.
+    let scored: Vec<(f32, f32, (f32, f32))> = turns
+        .par_iter()
+        .map(|&t| {
+            let (score, at) = best_near(t);
+            (t, score, at)
+        })
+        .collect();
+    let unturned = scored.iter().find(|s| s.0 == 0.0).map_or(0.0, |s| s.1);
+    scored
+        .into_iter()
+        .filter(|&(t, score, _)| t != 0.0 && score > FLOOR && score >= unturned - OWN_MARGIN)
+        .map(|(turn_deg, score, at)| Mistake {
+            frame: own.name.to_string(),
+            looks: Looks::Turned,
+            at: [at.0, at.1],
+            turn_deg,
+            score,
+        })
+        .collect()
 }
 
 /// One frame the check reads: whose it is, and the turns it is read at.
@@ -151,6 +228,16 @@ pub fn verify(flat: &[f32], target: &Demo, others: &[Demo], symmetry: &Symmetry)
 /// [`verify`] on named frames: the target's demonstration frame, and the others'.
 pub fn verify_frames(
     flat: &[f32],
+    target: (&str, &Frame),
+    others: &[(&str, &Frame)],
+    symmetry: &Symmetry,
+) -> Verdict {
+    verify_maps(|f| ActivationMap::of_params(flat, f), target, others, symmetry)
+}
+
+/// [`verify_frames`] with any network: `map_of` gives a whole frame's map.
+pub fn verify_maps(
+    map_of: impl Fn(&Frame) -> ActivationMap + Sync,
     target: (&str, &Frame),
     others: &[(&str, &Frame)],
     symmetry: &Symmetry,
@@ -184,7 +271,7 @@ pub fn verify_frames(
     // One map a task, collected in job order: the same verdict however rayon splits it.
     let maps: Vec<ActivationMap> = jobs
         .par_iter()
-        .map(|&(i, turn)| ActivationMap::of_params(flat, &views[i].frame.turned(turn)))
+        .map(|&(i, turn)| map_of(&views[i].frame.turned(turn)))
         .collect();
 
     let mut mistakes: Vec<Mistake> = Vec::new();
@@ -246,6 +333,7 @@ pub fn verify_frames(
             }
         }
     }
+    mistakes.extend(turned_mistakes(&map_of, &views[0], symmetry));
     let count = mistakes.len();
     mistakes.sort_by(|a, b| b.score.total_cmp(&a.score));
     let mut worst: Vec<Mistake> = Vec::new();
@@ -260,7 +348,8 @@ pub fn verify_frames(
         .iter()
         .map(|&a| {
             // The search over the frame turned `a`: its view turned `r` is the frame turned
-            // `a + r`. The unrotated view wins ties, as in the servo.
+            // `a + r`. The single best view, the unrotated one on a tie (the servo takes the
+            // middle of near-equal views; the check asks for a clear winner).
             let best = ROTATIONS
                 .iter()
                 .map(|&r| {
@@ -294,5 +383,77 @@ pub fn verify_frames(
         mistakes: count,
         worst,
         maps: jobs.len(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::map_size;
+
+    /// A grey frame with a bright bar from the centre to the right: its direction is the turn.
+    fn barred() -> Frame {
+        let (width, height) = (320, 240);
+        let mut data = vec![0.5; 3 * width * height];
+        for y in 118..122 {
+            for x in 160..200 {
+                data[y * width + x] = 1.0;
+            }
+        }
+        Frame { width, height, data }
+    }
+
+    /// A network that finds the bar's centre in any view and scores it by the bar's direction
+    /// (its principal axis, wherever in the view it lies): `selective` of the score is lost
+    /// well away from the right turn, the rest is the same at every turn.
+    fn network(selective: f32) -> impl Fn(&Frame) -> ActivationMap + Sync {
+        move |f: &Frame| {
+            let bright: Vec<(f32, f32)> = (0..f.width * f.height)
+                .filter(|&k| f.data[k] > 0.9)
+                .map(|k| ((k % f.width) as f32, (k / f.width) as f32))
+                .collect();
+            let n = bright.len() as f32;
+            let (mx, my) = bright
+                .iter()
+                .fold((0.0, 0.0), |a, p| (a.0 + p.0 / n, a.1 + p.1 / n));
+            let (sxx, syy, sxy) = bright.iter().fold((0.0, 0.0, 0.0), |a, p| {
+                let (x, y) = (p.0 - mx, p.1 - my);
+                (a.0 + x * x, a.1 + y * y, a.2 + x * y)
+            });
+            let turn = 0.5 * (2.0 * sxy).atan2(sxx - syy).to_degrees();
+            let at_centre = 0.98 - selective * (1.0 - (-(turn / 12.0).powi(2)).exp());
+            let (cu, cv) = f.centre();
+            let (w, h) = (map_size(f.width), map_size(f.height));
+            let data = (0..h * w)
+                .map(|k| {
+                    let (u, v) = ActivationMap::cell_centre(k / w, k % w);
+                    if (u - cu).hypot(v - cv) <= 8.0 {
+                        at_centre
+                    } else {
+                        0.01
+                    }
+                })
+                .collect();
+            ActivationMap {
+                width: w,
+                height: h,
+                data,
+            }
+        }
+    }
+
+    #[test]
+    fn a_network_that_cannot_tell_the_turn_is_refused_though_it_finds_every_turn() {
+        let frame = barred();
+        let none = Symmetry::none();
+        let sharp = verify_maps(network(0.6), ("bar", &frame), &[], &none);
+        assert!(sharp.passed(), "{}", sharp.summary("bar"));
+        // 0.98 at the right turn, 0.92 at every other: the search still picks the right one
+        // on its own frame, by too little to pick it in a scene.
+        let flat = verify_maps(network(0.06), ("bar", &frame), &[], &none);
+        assert!(flat.found.iter().all(|f| f.right), "{:?}", flat.found);
+        assert!(!flat.passed());
+        assert_eq!(flat.worst[0].looks, Looks::Turned, "{}", flat.summary("bar"));
+        assert!(flat.worst[0].turn_deg.abs() >= TURNED_DEG);
     }
 }
