@@ -288,3 +288,35 @@ fn a_plugin_that_fails_mid_servo_stops_the_arm_and_fails_the_step() {
         "the tool is past the wrist's reach: yaw {yaw:.1}"
     );
 }
+
+/// At the near left corner of the layout area, a descent at yaw -90 needs joint 7 past its
+/// range (the cell refuses it before moving); the same grasp half a revolution round, at +90,
+/// it reaches. The descent goes that way round and says so.
+#[test]
+fn a_descent_out_of_reach_at_one_turn_goes_half_a_revolution_round() {
+    let sim = Sim::start("lockstep");
+    let ws = Workspace::new();
+    let program = ws.program(
+        "corner",
+        "  - {call: move_to, with: {pose: {xyz: [0.333, 0.246, 0.35], yaw_deg: -90}}}\n  - {call: descend, with: {height: 0.015}}\n",
+    );
+    let r = run(cellhost_run(&program, &sim, &[]));
+    assert!(r.status.success(), "{}", r.log);
+    assert!(
+        r.log.contains("the cell cannot reach")
+            && r.log.contains("the gripper turns half a revolution, to 90.0 deg"),
+        "{}",
+        r.log
+    );
+    let p = sim.client().state(e2e::T).unwrap().ee_pose;
+    let [x, y, z] = p.xyz();
+    assert!(
+        (x - 0.333).hypot(y - 0.246) < 0.002 && (z - 0.015).abs() < 0.002,
+        "the tool is at ({x:.3}, {y:.3}, {z:.3})"
+    );
+    assert!(
+        (p.yaw().to_degrees() - 90.0).abs() < 1.0,
+        "yaw {:.1}",
+        p.yaw().to_degrees()
+    );
+}

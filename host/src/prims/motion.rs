@@ -2,7 +2,7 @@
 
 use crate::ctx::{Ctx, T};
 use crate::value::{Args, Value, record};
-use cell_protocol::{GripperAction, Pose};
+use cell_protocol::{ErrorCode, GripperAction, Pose};
 use std::f64::consts::FRAC_PI_2;
 
 fn go(ctx: &Ctx, pose: Pose, speed: Option<f64>) -> anyhow::Result<()> {
@@ -13,6 +13,37 @@ fn go(ctx: &Ctx, pose: Pose, speed: Option<f64>) -> anyhow::Result<()> {
         done.duration_s
     ));
     Ok(())
+}
+
+/// Goes to `pose`, or where the cell refuses it as out of reach before moving, turns half a
+/// revolution where the tool is and goes to the same place at that turn (two parallel fingers
+/// grasp the same either way round): at the near corner of the layout area a descent at yaw
+/// -90 needs joint 7 past its range, at +90 not. Returns the turn it went at.
+pub(super) fn go_either_way(ctx: &Ctx, pose: Pose, speed: Option<f64>) -> anyhow::Result<f64> {
+    let refused = match ctx.cell.move_to(pose, speed, T) {
+        Ok(done) => {
+            ctx.report.log(format!(
+                "  reached {} in {:.2} s",
+                Value::Pose(done.pose),
+                done.duration_s
+            ));
+            return Ok(pose.yaw());
+        }
+        Err(e) => match e.refusal() {
+            Some(r) if r.code == ErrorCode::Unreachable => r.message.clone(),
+            _ => return Err(e.into()),
+        },
+    };
+    let yaw = super::wrist::half_turned(pose.yaw());
+    ctx.report.log(format!(
+        "  the cell cannot reach {} ({refused}): the gripper turns half a revolution, to {:.1} deg",
+        Value::Pose(pose),
+        yaw.to_degrees()
+    ));
+    let [x, y, z] = here(ctx)?.xyz();
+    go(ctx, Pose::top_down([x, y, z], yaw), None)?;
+    go(ctx, Pose::top_down(pose.xyz(), yaw), speed)?;
+    Ok(yaw)
 }
 
 fn here(ctx: &Ctx) -> anyhow::Result<Pose> {
@@ -58,9 +89,9 @@ pub fn descend(ctx: &mut Ctx, args: &Args) -> anyhow::Result<Option<Value>> {
     // operator's 30 s wait, docs/benchmarks.md).
     let near = z + SLOW_M;
     if z0 > near + 0.01 {
-        go(ctx, Pose::top_down([x, y, near], yaw), None)?;
+        yaw = go_either_way(ctx, Pose::top_down([x, y, near], yaw), None)?;
     }
-    go(ctx, Pose::top_down([x, y, z], yaw), Some(0.1))?;
+    go_either_way(ctx, Pose::top_down([x, y, z], yaw), Some(0.1))?;
     Ok(None)
 }
 

@@ -1,5 +1,6 @@
 //! Teaching: guiding the gripper to an object, recording the demonstration, reading it back.
 
+use super::motion::go_either_way;
 use crate::ctx::{Ctx, T};
 use crate::value::{Args, Value, record};
 use anyhow::Context;
@@ -54,12 +55,11 @@ fn sim_operator(ctx: &mut Ctx, object: &str) -> anyhow::Result<Pose> {
     let hover = Pose::top_down([x, y, table + ctx.config.hover_height], yaw);
     // Nothing needs the camera on the way: the simulator runs the moves free without it.
     ctx.cell.sim_clock(ClockRequest::camera(false), T)?;
-    let moved = ctx
-        .cell
-        .move_to(hover, None, T)
-        .and_then(|_| ctx.cell.move_to(grasp, Some(0.1), T));
+    // (Half a revolution round where the cell cannot reach it at that turn: motion.rs.)
+    let moved = go_either_way(ctx, hover, None)
+        .and_then(|yaw| go_either_way(ctx, Pose::top_down(grasp.xyz(), yaw), Some(0.1)));
     ctx.cell.sim_clock(ClockRequest::camera(true), T)?;
-    moved?;
+    let grasp = Pose::top_down(grasp.xyz(), moved?);
     ctx.report.log(format!(
         "  the operator guided the gripper to {}",
         Value::Pose(grasp)
