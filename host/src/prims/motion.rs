@@ -18,8 +18,9 @@ fn go(ctx: &Ctx, pose: Pose, speed: Option<f64>) -> anyhow::Result<()> {
 /// Goes to `pose`, or where the cell refuses it as out of reach before moving, turns half a
 /// revolution where the tool is and goes to the same place at that turn (two parallel fingers
 /// grasp the same either way round): at the near corner of the layout area a descent at yaw
-/// -90 needs joint 7 past its range, at +90 not. Returns the turn it went at.
-pub(super) fn go_either_way(ctx: &Ctx, pose: Pose, speed: Option<f64>) -> anyhow::Result<f64> {
+/// -90 needs joint 7 past its range, at +90 not. Returns the pose it went to: `pose` itself,
+/// or the one half a revolution round.
+pub(super) fn go_either_way(ctx: &Ctx, pose: Pose, speed: Option<f64>) -> anyhow::Result<Pose> {
     let refused = match ctx.cell.move_to(pose, speed, T) {
         Ok(done) => {
             ctx.report.log(format!(
@@ -27,7 +28,7 @@ pub(super) fn go_either_way(ctx: &Ctx, pose: Pose, speed: Option<f64>) -> anyhow
                 Value::Pose(done.pose),
                 done.duration_s
             ));
-            return Ok(pose.yaw());
+            return Ok(pose);
         }
         Err(e) => match e.refusal() {
             Some(r) if r.code == ErrorCode::Unreachable => r.message.clone(),
@@ -42,8 +43,9 @@ pub(super) fn go_either_way(ctx: &Ctx, pose: Pose, speed: Option<f64>) -> anyhow
     ));
     let [x, y, z] = here(ctx)?.xyz();
     go(ctx, Pose::top_down([x, y, z], yaw), None)?;
-    go(ctx, Pose::top_down(pose.xyz(), yaw), speed)?;
-    Ok(yaw)
+    let turned = Pose::top_down(pose.xyz(), yaw);
+    go(ctx, turned, speed)?;
+    Ok(turned)
 }
 
 fn here(ctx: &Ctx) -> anyhow::Result<Pose> {
@@ -89,7 +91,7 @@ pub fn descend(ctx: &mut Ctx, args: &Args) -> anyhow::Result<Option<Value>> {
     // operator's 30 s wait, docs/benchmarks.md).
     let near = z + SLOW_M;
     if z0 > near + 0.01 {
-        yaw = go_either_way(ctx, Pose::top_down([x, y, near], yaw), None)?;
+        yaw = go_either_way(ctx, Pose::top_down([x, y, near], yaw), None)?.yaw();
     }
     go_either_way(ctx, Pose::top_down([x, y, z], yaw), Some(0.1))?;
     Ok(None)

@@ -56,10 +56,16 @@ fn sim_operator(ctx: &mut Ctx, object: &str) -> anyhow::Result<Pose> {
     // Nothing needs the camera on the way: the simulator runs the moves free without it.
     ctx.cell.sim_clock(ClockRequest::camera(false), T)?;
     // (Half a revolution round where the cell cannot reach it at that turn: motion.rs.)
-    let moved = go_either_way(ctx, hover, None)
-        .and_then(|yaw| go_either_way(ctx, Pose::top_down(grasp.xyz(), yaw), Some(0.1)));
+    let moved = go_either_way(ctx, hover, None).and_then(|over| {
+        let turned = if over == hover {
+            grasp
+        } else {
+            Pose::top_down(grasp.xyz(), over.yaw())
+        };
+        go_either_way(ctx, turned, Some(0.1))
+    });
     ctx.cell.sim_clock(ClockRequest::camera(true), T)?;
-    let grasp = Pose::top_down(grasp.xyz(), moved?);
+    let grasp = moved?;
     ctx.report.log(format!(
         "  the operator guided the gripper to {}",
         Value::Pose(grasp)
