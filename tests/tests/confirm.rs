@@ -132,13 +132,17 @@ fn a_servo_aligned_on_an_arm_of_the_cross_or_at_the_wrong_turn_is_centred_on_its
         refused.log
     );
 
-    let centre = ws.program(
-        "centre",
-        &format!(
-            "{beside}  - {{call: centre_on, with: {{object: orange_cross}}}}\n  - {{call: check_target, with: {{object: orange_cross}}}}\n"
-        ),
-    );
-    let centred = run(cellhost_run(&centre, &sim, &[]));
+    // The steps `before` leave, then the pick's centring and its check.
+    let centre_and_check = |name: &str, before: &str| {
+        let program = ws.program(
+            name,
+            &format!(
+                "{before}  - {{call: centre_on, with: {{object: orange_cross}}}}\n  - {{call: check_target, with: {{object: orange_cross}}}}\n"
+            ),
+        );
+        run(cellhost_run(&program, &sim, &[]))
+    };
+    let centred = centre_and_check("centre", beside);
     assert!(centred.status.success(), "{}", centred.log);
     assert!(centred.log.contains("moved"), "{}", centred.log);
     // Over the taught grasp, by the cell's own state, at the height it looked from.
@@ -164,13 +168,7 @@ fn a_servo_aligned_on_an_arm_of_the_cross_or_at_the_wrong_turn_is_centred_on_its
     let refused = run(cellhost_run(&check, &sim, &[]));
     assert_eq!(refused.status.code(), Some(3), "{}", refused.log);
     assert!(refused.log.contains("is not orange_cross"), "{}", refused.log);
-    let centre = ws.program(
-        "turned-centre",
-        &format!(
-            "{hover}  - {{call: centre_on, with: {{object: orange_cross}}}}\n  - {{call: check_target, with: {{object: orange_cross}}}}\n"
-        ),
-    );
-    let centred = run(cellhost_run(&centre, &sim, &[]));
+    let centred = centre_and_check("turned-centre", hover);
     assert!(centred.status.success(), "{}", centred.log);
     assert!(centred.log.contains("turned there"), "{}", centred.log);
     // The wrist turned with the cross, give or take the cross's quarter-turn symmetry.

@@ -2,10 +2,16 @@
 
 use crate::ctx::{Ctx, T};
 use crate::value::{Args, Value, record};
+use cell_client::CellError;
 use cell_protocol::{ErrorCode, GripperAction, Pose};
 use std::f64::consts::FRAC_PI_2;
 
 fn go(ctx: &Ctx, pose: Pose, speed: Option<f64>) -> anyhow::Result<()> {
+    Ok(move_logged(ctx, pose, speed)?)
+}
+
+/// One move, its arrival in the report; the cell's own error kept for the caller to read.
+fn move_logged(ctx: &Ctx, pose: Pose, speed: Option<f64>) -> Result<(), CellError> {
     let done = ctx.cell.move_to(pose, speed, T)?;
     ctx.report.log(format!(
         "  reached {} in {:.2} s",
@@ -21,15 +27,8 @@ fn go(ctx: &Ctx, pose: Pose, speed: Option<f64>) -> anyhow::Result<()> {
 /// -90 needs joint 7 past its range, at +90 not. Returns the pose it went to: `pose` itself,
 /// or the one half a revolution round.
 pub(super) fn go_either_way(ctx: &Ctx, pose: Pose, speed: Option<f64>) -> anyhow::Result<Pose> {
-    let refused = match ctx.cell.move_to(pose, speed, T) {
-        Ok(done) => {
-            ctx.report.log(format!(
-                "  reached {} in {:.2} s",
-                Value::Pose(done.pose),
-                done.duration_s
-            ));
-            return Ok(pose);
-        }
+    let refused = match move_logged(ctx, pose, speed) {
+        Ok(()) => return Ok(pose),
         Err(e) => match e.refusal() {
             Some(r) if r.code == ErrorCode::Unreachable => r.message.clone(),
             _ => return Err(e.into()),
