@@ -57,6 +57,17 @@ fn zerr(e: impl std::fmt::Display) -> CellError {
 
 type Frames = Subscriber<RingChannelHandler<Sample>>;
 
+/// What the client sent or received, shown to a [`Tap`] (a run's recording).
+pub enum Tapped<'a> {
+    /// A command: a twist put, or a query's request.
+    Sent { key: &'a str, payload: &'a [u8] },
+    /// A robot state as the cell published it.
+    State(&'a [u8]),
+}
+
+/// Called on the caller's thread for what is sent and on zenoh's for states: it must be quick.
+pub type Tap = Arc<dyn Fn(Tapped<'_>) + Send + Sync>;
+
 /// The camera subscription, there only while someone watches: a simulated cell renders only
 /// the frames someone receives (docs/cell-protocol.md), so between looks a lockstep cell
 /// runs its motions at the speed of physics.
@@ -96,6 +107,7 @@ pub struct Cell {
     _alive: Subscriber<()>,
     /// Set by the owner (Ctrl-C): every wait returns `Interrupted`.
     interrupt: Arc<AtomicBool>,
+    tap: Option<(Tap, Subscriber<()>)>,
 }
 
 impl Cell {
@@ -152,7 +164,28 @@ impl Cell {
             seen,
             _alive,
             interrupt: Arc::new(AtomicBool::new(false)),
+            tap: None,
         })
+    }
+
+    /// Shows `tap` every command this client sends and every state the cell publishes (a
+    /// subscriber of its own: the states the client waits on are not taken from it).
+    pub fn tap(&mut self, tap: Tap) -> Result<(), CellError> {
+        let on_state = tap.clone();
+        let states = self
+            .session
+            .declare_subscriber(self.keys.state())
+            .callback(move |s| on_state(Tapped::State(&s.payload().to_bytes())))
+            .wait()
+            .map_err(zerr)?;
+        self.tap = Some((tap, states));
+        Ok(())
+    }
+
+    fn tapped(&self, key: &str, payload: &[u8]) {
+        if let Some((tap, _)) = &self.tap {
+            tap(Tapped::Sent { key, payload });
+        }
     }
 
     /// Every wait of this client ends with [`CellError::Interrupted`] once `flag` is set.
@@ -380,7 +413,11 @@ impl Cell {
     }
 
     pub fn twist(&self, t: &Twist) -> Result<(), CellError> {
-        self.twist.put(encode(t)).wait().map_err(zerr)
+        let bytes = encode(t);
+        if self.tap.is_some() {
+            self.tapped(&self.keys.cmd_twist(), &bytes);
+        }
+        self.twist.put(bytes).wait().map_err(zerr)
     }
 
     /// Puts raw bytes on a key (for tests of what the cell does with garbage).
@@ -395,6 +432,7 @@ impl Cell {
         bytes: Vec<u8>,
         timeout: Duration,
     ) -> Result<Result<Vec<u8>, Vec<u8>>, CellError> {
+        self.tapped(key, &bytes);
         let replies = self
             .session
             .get(key)

@@ -7,5 +7,5 @@
 mod client;
 mod frame;
 
-pub use client::{CameraWatch, Cell, CellError, StateRecorder};
+pub use client::{CameraWatch, Cell, CellError, StateRecorder, Tap, Tapped};
 pub use frame::Frame;
