@@ -6,6 +6,8 @@
 //! - [`prims`]: the native primitives (moves, gripper, teach, train, servo, simulator set-ups)
 //! - [`pendant`]: the terminal teach pendant; [`report`]: the run's report folder
 //! - [`ctx`]: what every primitive works with; [`schema`]: JSON Schemas for editors
+//! - [`record`]: the run's MCAP recording fed from the cell's traffic; [`replay`]: a
+//!   recording's frames shown to a plugin again
 //! - [`plugin_cli`]: `cellhost plugin new|check|install|list|remove`; [`plugin_new`]: the skeleton
 
 pub mod ctx;
@@ -16,6 +18,8 @@ pub mod pendant;
 pub mod plugin_cli;
 pub mod plugin_new;
 pub mod prims;
+pub mod record;
+pub mod replay;
 pub mod report;
 pub mod run;
 pub mod schema;

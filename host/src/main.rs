@@ -65,6 +65,42 @@ enum Command {
         /// Train for this many iterations instead of the recipe's (quick runs).
         #[arg(long)]
         train_iterations: Option<usize>,
+        /// Write the run's MCAP recording here instead of run.mcap in the report folder.
+        #[arg(long, conflicts_with = "no_record")]
+        record: Option<PathBuf>,
+        /// Make no recording.
+        #[arg(long)]
+        no_record: bool,
+        /// The recording's cap, MB: past it, frames, maps, states and commands are no longer
+        /// recorded (the log, steps and answers are).
+        #[arg(long, default_value_t = cellhost::record::CAP_MB, value_parser = clap::value_parser!(u64).range(1..))]
+        record_cap_mb: u64,
+    },
+    /// Show a recorded run's frames to a plugin again and print where its answers differ
+    /// from the recorded ones (exit 2 if any do). Nothing is sent to a cell.
+    Replay {
+        recording: PathBuf,
+        /// Replay with another installed plugin.
+        #[arg(long, conflicts_with = "wasm")]
+        plugin: Option<String>,
+        /// Replay with this component (a version not installed yet).
+        #[arg(long)]
+        wasm: Option<PathBuf>,
+        /// The plugin's settings (JSON) instead of the recorded ones.
+        #[arg(long)]
+        config: Option<String>,
+        /// The plugin folder for --plugin (default: the host build's target/plugins).
+        #[arg(long)]
+        plugins: Option<PathBuf>,
+        /// Offsets this many pixels apart count as the same answer.
+        #[arg(long, default_value_t = 0.5)]
+        tolerance_px: f64,
+        /// Turns this many degrees apart count as the same answer.
+        #[arg(long, default_value_t = 0.5)]
+        tolerance_deg: f64,
+        /// Print at most this many differing steps per servo phase.
+        #[arg(long, default_value_t = 10)]
+        show: usize,
     },
     /// The terminal teach pendant: move and turn the gripper with keys, Enter prints the pose.
     Jog {
@@ -253,6 +289,9 @@ fn main() -> ExitCode {
             workspace,
             plugins,
             train_iterations,
+            record,
+            no_record,
+            record_cap_mb,
         } => {
             use cellhost::run::{Ended, RunArgs, run};
             let args = RunArgs {
@@ -263,6 +302,9 @@ fn main() -> ExitCode {
                 keep_reports: keep_reports.map(|k| k as usize),
                 workspace,
                 plugins,
+                record: !no_record,
+                record_to: record,
+                record_cap_mb,
                 options: cellhost::ctx::RunOptions {
                     plugins_dir: default_plugins(),
                     train_iterations,
@@ -318,6 +360,49 @@ fn main() -> ExitCode {
                 ExitCode::from(1)
             }
         },
+        Command::Replay {
+            recording,
+            plugin,
+            wasm,
+            config,
+            plugins,
+            tolerance_px,
+            tolerance_deg,
+            show,
+        } => {
+            let args = cellhost::replay::ReplayArgs {
+                recording,
+                plugin,
+                wasm,
+                config,
+                plugins_dir: plugins.unwrap_or_else(default_plugins),
+                tolerance_px,
+                tolerance_deg,
+                show,
+            };
+            match cellhost::replay::replay(&args) {
+                Ok(r) => {
+                    println!(
+                        "replay: {} servo phase(s), {} steps compared, {} differ{}",
+                        r.phases,
+                        r.compared,
+                        r.differ,
+                        match r.missing {
+                            0 => String::new(),
+                            m => format!(", {m} not compared (frames not recorded)"),
+                        }
+                    );
+                    match r.differ {
+                        0 => ExitCode::SUCCESS,
+                        _ => ExitCode::from(2),
+                    }
+                }
+                Err(e) => {
+                    eprintln!("cellhost replay: {e:#}");
+                    ExitCode::from(1)
+                }
+            }
+        }
         Command::CompilePlugin { cache, wasm } => {
             for w in &wasm {
                 if let Err(e) = plugin_runtime::compile_into_cache(&cache, w) {

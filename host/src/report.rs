@@ -9,7 +9,7 @@ use serde::Serialize;
 use std::fs::{File, OpenOptions};
 use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::sync::Mutex;
+use std::sync::{Arc, Mutex};
 use std::time::{Instant, SystemTime};
 
 /// What `outcome.json` says until the run ends.
@@ -26,6 +26,8 @@ pub struct Report {
     servos: Mutex<(usize, std::collections::VecDeque<String>)>,
     start: Instant,
     timings: Mutex<Vec<Timing>>,
+    /// The run's MCAP recording (`cellhost run --record`), when it makes one.
+    recorder: Option<Arc<recording::Recorder>>,
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -101,6 +103,7 @@ impl Report {
             servos: Mutex::new((0, Default::default())),
             start: Instant::now(),
             timings: Mutex::new(vec![]),
+            recorder: None,
         };
         write_json(
             &report.dir.join("outcome.json"),
@@ -115,6 +118,20 @@ impl Report {
         Ok(report)
     }
 
+    /// Records the run as MCAP at `path` (`None`: `run.mcap` in the report folder), capped at
+    /// about `cap_bytes`. Before the run starts: every line and step from here on is in it.
+    pub fn record(&mut self, path: Option<&Path>, cap_bytes: u64) -> anyhow::Result<PathBuf> {
+        let path = path.map_or_else(|| self.dir.join("run.mcap"), Path::to_path_buf);
+        let recorder = recording::Recorder::create(&path, cap_bytes)
+            .with_context(|| format!("{}: cannot record the run there", path.display()))?;
+        self.recorder = Some(Arc::new(recorder));
+        Ok(path)
+    }
+
+    pub fn recorder(&self) -> Option<&Arc<recording::Recorder>> {
+        self.recorder.as_ref()
+    }
+
     pub fn elapsed_s(&self) -> f64 {
         self.start.elapsed().as_secs_f64()
     }
@@ -126,6 +143,14 @@ impl Report {
         let mut f = self.log.lock().unwrap_or_else(|e| e.into_inner());
         // One write per line: a process killed between two writes leaves whole lines.
         let _ = f.write_all(format!("{line}\n").as_bytes());
+        drop(f);
+        if let Some(r) = &self.recorder {
+            let level = match line.contains("FAILED") {
+                true => recording::Level::Error,
+                false => recording::Level::Info,
+            };
+            r.log(level, line);
+        }
     }
 
     pub fn frame_path(&self, name: &str) -> PathBuf {
@@ -171,6 +196,11 @@ impl Report {
     /// Records a finished step and rewrites `timings.json`.
     pub fn timing(&self, t: Timing) {
         let mut all = self.timings.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some(r) = &self.recorder {
+            r.json(recording::Topic::Step, &t);
+            // A step's end is on disk as the step is: a host killed later loses none of it.
+            r.flush();
+        }
         all.push(t);
         let _ = write_json(&self.dir.join("timings.json"), &*all);
     }
@@ -179,6 +209,20 @@ impl Report {
     pub fn finish(&self, outcome: &Outcome) {
         if let Err(e) = write_json(&self.dir.join("outcome.json"), outcome) {
             self.log(format!("could not write outcome.json: {e}"));
+        }
+        if let Some(r) = &self.recorder {
+            match r.finish() {
+                Ok(s) => self.log(format!(
+                    "recording: {} ({:.1} MB, {} messages, {} frames; {} frames dropped while it was behind, {} messages past its cap)",
+                    s.path.display(),
+                    s.bytes as f64 / 1e6,
+                    s.messages,
+                    s.frames,
+                    s.frames_dropped_busy,
+                    s.dropped_past_cap
+                )),
+                Err(e) => self.log(format!("recording: {e}")),
+            }
         }
     }
 

@@ -27,6 +27,11 @@ pub struct RunArgs {
     /// The plugin folder given on the command line; None: the cell's (`plugins.dir`), else
     /// `options.plugins_dir`.
     pub plugins: Option<PathBuf>,
+    /// The run's MCAP recording: where (None: `run.mcap` in the report folder) and its cap in
+    /// MB; no recording when `record` is false.
+    pub record: bool,
+    pub record_to: Option<PathBuf>,
+    pub record_cap_mb: u64,
     pub options: RunOptions,
 }
 
@@ -143,13 +148,22 @@ pub fn run(mut args: RunArgs) -> anyhow::Result<Ended> {
             );
         }
     }
-    let report = Report::create(&workspace, program.name.as_str(), &args.program)
+    let mut report = Report::create(&workspace, program.name.as_str(), &args.program)
         .context("the run's report folder cannot be written; nothing was sent to the cell")?;
     eprintln!("report: {}", report.dir.display());
+    if args.record {
+        let at = report
+            .record(args.record_to.as_deref(), args.record_cap_mb << 20)
+            .context("nothing was sent to the cell")?;
+        eprintln!("recording: {}", at.display());
+    }
     let stop = interrupt_flag()?;
     let endpoints = endpoints(&config, &args.connect, args.via_router);
     let mut cell = Cell::connect(&config, &endpoints)?;
     cell.interrupt_on(stop.clone());
+    if let Some(r) = report.recorder() {
+        cell.tap(crate::record::tap(r.clone()))?;
+    }
     cell.wait_alive(Duration::from_secs(10))
         .with_context(|| format!("no cell {} at {:?}", config.id, endpoints.connect))?;
     report.log(format!(

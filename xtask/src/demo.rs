@@ -34,6 +34,10 @@ pub fn run_demo(root: &Path, clock: &str) -> anyhow::Result<()> {
     println!("  overlays:  {}", report.join("overlays").display());
     println!("  the cell:  {}", overview.display());
     println!(
+        "  recording: {} (Foxglove or Rerun open it; `cellhost replay` shows it to a plugin again)",
+        report.join("run.mcap").display()
+    );
+    println!(
         "  outcome:   {}",
         outcome.split_whitespace().collect::<Vec<_>>().join(" ")
     );

@@ -100,6 +100,8 @@ fn spread(spots: &std::collections::VecDeque<[f64; 2]>) -> f64 {
 /// What a servo phase did, in the report as `servo-<object>-<n>.json`.
 #[derive(Debug, Default, Serialize)]
 struct Summary {
+    /// This run's servo phase number (its overlays' and recording's).
+    servo: usize,
     object: String,
     plugin: String,
     steps: usize,
@@ -178,6 +180,37 @@ fn plugin_frame(f: &Frame, half_turned: bool) -> plugin_runtime::Frame {
     }
 }
 
+/// A step into the run's recording: the frame as the plugin saw it, its answer, and the answer
+/// drawn over the frame. The answer says whether its frame is in the file (replay needs it).
+fn record_step(
+    r: &recording::Recorder,
+    summary: &Summary,
+    pf: &plugin_runtime::Frame,
+    half_turned: bool,
+    action: &Action,
+) {
+    let framed = r.frame(pf.width, pf.height, &pf.rgb);
+    r.json(
+        recording::Topic::Answer,
+        &serde_json::json!({
+            "servo": summary.servo,
+            "step": summary.steps,
+            "stamp_ns": pf.stamp_ns,
+            "half_turned": half_turned,
+            "frame_recorded": framed,
+            "answer": ActionJson::from(action),
+        }),
+    );
+    if action.seen {
+        let (cu, cv) = ((pf.width as f64 - 1.0) / 2.0, (pf.height as f64 - 1.0) / 2.0);
+        r.peak(
+            cu + action.du as f64,
+            cv + action.dv as f64,
+            action.yaw_deg as f64,
+        );
+    }
+}
+
 /// The component and what it is configured with: the file its manifest says it needs.
 fn source(ctx: &Ctx, plugin: &str, object: &str, config: &str) -> anyhow::Result<Source> {
     // The check refused a program whose plugin was not installed; this is one removed since.
@@ -216,6 +249,27 @@ pub fn servo(ctx: &mut Ctx, args: &Args) -> anyhow::Result<Option<Value>> {
     ctx.warmed();
     let runtime = ctx.runtime()?;
     let src = source(ctx, &plugin, &object, args.str("config"))?;
+    let n = ctx.report.next_servo();
+    if let Some(r) = ctx.report.recorder() {
+        // What `cellhost replay` needs to load the plugin again as it ran here.
+        r.json(
+            recording::Topic::Session,
+            &serde_json::json!({
+                "servo": n,
+                "object": object,
+                "plugin": plugin,
+                "wasm": src.wasm,
+                "model": src.model,
+                "config": src.config,
+                "workspace": ctx.workspace,
+                "limits": {
+                    "memory_bytes": limits.memory_bytes,
+                    "call_budget_ms": limits.call_budget.as_millis() as u64,
+                    "configure_budget_ms": limits.configure_budget.as_millis() as u64,
+                },
+            }),
+        );
+    }
     let started = Instant::now();
     let mut hot = HotPlugin::start(runtime, src, limits).with_context(|| format!("loading {plugin}"))?;
     ctx.report.log(format!(
@@ -229,6 +283,7 @@ pub fn servo(ctx: &mut Ctx, args: &Args) -> anyhow::Result<Option<Value>> {
         false => None,
     };
     let mut summary = Summary {
+        servo: n,
         object: object.clone(),
         plugin: plugin.clone(),
         ..Default::default()
@@ -244,7 +299,6 @@ pub fn servo(ctx: &mut Ctx, args: &Args) -> anyhow::Result<Option<Value>> {
         &mut phases,
     );
     ctx.halt();
-    let n = ctx.report.next_servo();
     overlays(ctx, &mut hot, phases, &format!("{object}-{n}"));
     if let Some(ms) = patience {
         let _ = self::patience(ctx, ms);
@@ -353,6 +407,9 @@ fn run_loop(
         step_ms.push(t.elapsed().as_secs_f64() * 1e3);
         summary.steps += 1;
         summary.last_action = Some(ActionJson::from(&action));
+        if let Some(r) = ctx.report.recorder() {
+            record_step(r, summary, &pf, half_turned, &action);
+        }
         let [x, y, _] = frame.meta.ee_pose.xyz();
         summary.trace.push(TraceStep {
             t_s: (frame.meta.stamp_ns - t0) as f64 * 1e-9,
@@ -533,7 +590,12 @@ fn overlays(ctx: &Ctx, hot: &mut HotPlugin, phases: Vec<Phase>, servo: &str) {
     } in phases
     {
         let map = match hot.plugin().activation(&plugin_frame(&frame, false)) {
-            Ok(m) => m,
+            Ok(m) => {
+                if let Some(r) = ctx.report.recorder() {
+                    r.map(m.width, m.height, &m.values);
+                }
+                m
+            }
             Err(e) => {
                 ctx.report.log(format!("  (no overlay for step {step}: {e})"));
                 continue;
