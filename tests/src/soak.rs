@@ -55,7 +55,11 @@ pub struct Pick {
     /// The host process that ran the pick, sampled at its end.
     pub host: Option<Usage>,
     pub sim: Usage,
+    /// The report folders, their recordings left out.
     pub reports_mb: f64,
+    /// The largest recording so far (records from before recordings: 0).
+    #[serde(default)]
+    pub recording_mb: f64,
 }
 
 /// How a quantity moved after the warm-up: its value then, the largest after, the last, and
@@ -170,6 +174,8 @@ pub struct Summary {
     pub sim_fds: Option<Growth>,
     pub sim_sockets: Option<Growth>,
     pub reports_mb_per_pick: f64,
+    /// The largest recording at the end (a host run's `run.mcap`, capped).
+    pub recording_mb: f64,
 }
 
 pub fn summary(picks: &[Pick], wall_s: f64) -> Summary {
@@ -222,6 +228,7 @@ pub fn summary(picks: &[Pick], wall_s: f64) -> Summary {
         sim_sockets: of_sim(|u| u.sockets as f64),
         reports_mb_per_pick: (reports(picks.last()) - reports(picks.first()))
             / picks.len().max(2).saturating_sub(1) as f64,
+        recording_mb: picks.iter().map(|p| p.recording_mb).fold(0.0, f64::max),
     }
 }
 

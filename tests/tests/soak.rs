@@ -15,6 +15,9 @@ fn picks_in_a_row_lose_nothing_and_grow_no_handles() {
             "1",
             "--plugin",
             "template-match",
+            // A cap the picks reach: the recording stops growing there.
+            "--record-cap-mb",
+            "24",
             "--out",
         ])
         .arg(out.path())
@@ -60,6 +63,15 @@ fn picks_in_a_row_lose_nothing_and_grow_no_handles() {
     assert!(sim.trend() < 0.10 && sim.ratio() < 0.25, "{s:?}");
     // A pick adds its servo record and a few overlays to the report, not more.
     assert!(s.reports_mb_per_pick < 1.5, "{s:?}");
+    // Its recording grows to its cap and little further: the log, steps and answers go on
+    // past it (a few tens of kB a pick), up to a tenth over it; the file's own index adds
+    // a few per cent.
+    let cap_mb = 24.0 * (1u64 << 20) as f64 / 1e6;
+    assert!(
+        s.recording_mb > 0.8 * cap_mb && s.recording_mb < 1.15 * cap_mb,
+        "the recording is {:.1} MB, its cap {cap_mb:.1} MB: {s:?}",
+        s.recording_mb
+    );
     for png in ["memory.png", "handles.png"] {
         image::open(out.path().join(png)).expect(png);
     }

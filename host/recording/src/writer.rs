@@ -328,12 +328,15 @@ impl Worker {
         if self.summary.bytes + bytes as u64 > self.cap && !self.capped {
             self.capped = true;
             let text = format!(
-                "the recording reached its cap of {} MB: frames, maps, states and commands are no longer recorded, the log, steps and answers are",
+                "the recording reached its cap of {} MB: frames, maps, states and commands are no longer recorded, the log, steps and answers are (up to a tenth more)",
                 self.cap >> 20
             );
             self.log_line(now_ns(), Level::Warning, text);
         }
-        if self.capped && !kept_past_cap {
+        // What is kept past the cap is small, but a run of thousands of picks adds it up: a
+        // tenth over the cap, nothing more is recorded.
+        let over = self.summary.bytes + bytes as u64 > self.cap + self.cap / 10;
+        if (self.capped && !kept_past_cap) || over {
             self.summary.dropped_past_cap += 1;
             return false;
         }
@@ -342,7 +345,14 @@ impl Worker {
         true
     }
 
+    /// The line that says the cap was reached: counted, never refused.
     fn log_line(&mut self, t: u64, level: Level, message: String) {
+        self.summary.bytes += message.len() as u64 + 32;
+        self.summary.messages += 1;
+        self.write_log(t, level, message);
+    }
+
+    fn write_log(&mut self, t: u64, level: Level, message: String) {
         let msg = Log {
             timestamp: stamp(t),
             level: level as i32,
@@ -350,14 +360,16 @@ impl Worker {
             name: "cellhost".into(),
             ..Default::default()
         };
-        self.summary.bytes += msg.encoded_len().unwrap_or(0) as u64;
-        self.summary.messages += 1;
         self.log.log_with_time(&msg, t);
     }
 
     fn write(&mut self, item: Item) -> Result<(), Error> {
         match item {
-            Item::Log { t, level, text } => self.log_line(t, level, text),
+            Item::Log { t, level, text } => {
+                if self.admit(text.len() + 32, true) {
+                    self.write_log(t, level, text);
+                }
+            }
             Item::Json { t, topic, bytes } => {
                 if self.admit(bytes.len(), topic.kept_past_cap()) {
                     let raw = &self
@@ -576,5 +588,25 @@ mod tests {
             .iter()
             .any(|m| m.topic == "/log" && String::from_utf8_lossy(&m.data).contains("reached its cap"));
         assert!(warned, "the recording says where it stopped recording frames");
+    }
+
+    #[test]
+    fn what_is_kept_past_the_cap_stops_a_tenth_over_it() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("run.mcap");
+        let cap = 64 << 10;
+        let r = Recorder::create(&path, cap).unwrap();
+        for step in 0..2000 {
+            r.json(
+                Topic::Answer,
+                &serde_json::json!({"step": step, "pad": "x".repeat(100)}),
+            );
+            r.log(Level::Info, format!("step {step} done"));
+        }
+        let s = r.finish().unwrap();
+        assert!(s.bytes <= cap + cap / 10 + 256, "{s:?}");
+        assert!(s.dropped_past_cap > 1000, "{s:?}");
+        let file = std::fs::metadata(&path).unwrap().len();
+        assert!(file < 2 * cap, "{file} bytes on disk");
     }
 }

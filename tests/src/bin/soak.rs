@@ -35,23 +35,31 @@ struct Args {
     seed: u64,
     #[arg(long)]
     out: PathBuf,
+    /// The cap of each host run's recording (`cellhost run --record-cap-mb`).
+    #[arg(long, default_value_t = 512)]
+    record_cap_mb: u64,
     /// Only recompute summary.json and the pictures from the record (`<out>/soak.jsonl`).
     #[arg(long)]
     summarize: bool,
 }
 
-fn disk_bytes(dir: &Path) -> u64 {
+/// The bytes under `dir` that are not recordings, and the largest recording (`*.mcap`): the
+/// report folder grows with the picks, a recording up to its cap.
+fn disk_bytes(dir: &Path) -> (u64, u64) {
     let Ok(entries) = std::fs::read_dir(dir) else {
-        return 0;
+        return (0, 0);
     };
     entries
         .flatten()
-        .map(|e| match e.metadata() {
-            Ok(m) if m.is_dir() => disk_bytes(&e.path()),
-            Ok(m) => m.len(),
-            Err(_) => 0,
+        .fold((0, 0), |(other, mcap), e| match e.metadata() {
+            Ok(m) if m.is_dir() => {
+                let (o, r) = disk_bytes(&e.path());
+                (other + o, mcap.max(r))
+            }
+            Ok(m) if e.path().extension().is_some_and(|x| x == "mcap") => (other, mcap.max(m.len())),
+            Ok(m) => (other + m.len(), mcap),
+            Err(_) => (other, mcap),
         })
-        .sum()
 }
 
 fn program(ws: &Path, name: &str, steps: &str) -> anyhow::Result<PathBuf> {
@@ -65,15 +73,18 @@ fn program(ws: &Path, name: &str, steps: &str) -> anyhow::Result<PathBuf> {
     Ok(path)
 }
 
-fn cellhost(program: &Path, sim: &Sim) -> Command {
+fn cellhost(program: &Path, sim: &Sim, record_cap_mb: u64) -> Command {
     let mut c = Command::new(bin("cellhost"));
-    c.arg("run").arg(program).args(["--connect", &sim.endpoint]);
+    c.arg("run")
+        .arg(program)
+        .args(["--connect", &sim.endpoint])
+        .args(["--record-cap-mb", &record_cap_mb.to_string()]);
     c
 }
 
 /// Runs a set-up program (teach, train) to its end, or fails the soak.
 fn set_up(ws: &Path, sim: &Sim, name: &str, steps: &str) -> anyhow::Result<()> {
-    let status = cellhost(&program(ws, name, steps)?, sim).status()?;
+    let status = cellhost(&program(ws, name, steps)?, sim, 512).status()?;
     anyhow::ensure!(status.success(), "{name} failed: nothing to soak");
     Ok(())
 }
@@ -100,7 +111,9 @@ impl Soak {
             );
         }
         let path = program(&self.ws, &format!("soak-{from}"), &steps)?;
-        let mut child = cellhost(&path, &self.sim).stderr(Stdio::piped()).spawn()?;
+        let mut child = cellhost(&path, &self.sim, a.record_cap_mb)
+            .stderr(Stdio::piped())
+            .spawn()?;
         let pid = child.id();
         let err = child.stderr.take().context("piped")?;
         let (mut at, mut started, mut host, mut error) = (from, None::<Instant>, None, None);
@@ -140,6 +153,7 @@ impl Soak {
         started: Instant,
         host: Option<Usage>,
     ) -> anyhow::Result<()> {
+        let (reports, recording) = disk_bytes(&self.ws.join("reports"));
         let p = Pick {
             pick,
             clock: clock.into(),
@@ -148,7 +162,8 @@ impl Soak {
             wall_s: started.elapsed().as_secs_f64(),
             host,
             sim: Usage::of(self.sim.pid())?,
-            reports_mb: disk_bytes(&self.ws.join("reports")) as f64 / 1e6,
+            reports_mb: reports as f64 / 1e6,
+            recording_mb: recording as f64 / 1e6,
         };
         println!(
             "soak: pick {}/{} {} {}: {:.1} s, host {:.0} MB, sim {:.0} MB, reports {:.1} MB",
