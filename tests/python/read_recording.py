@@ -48,7 +48,11 @@ def main(path):
                 assert decoded.format == "png", decoded.format
                 frame_sizes.add(tuple(png_size(decoded.data)))
             elif channel.topic == "/plugin/heatmap":
-                map_sizes.add(tuple(png_size(decoded.data)))
+                assert decoded.encoding == "32FC1", decoded.encoding
+                assert len(decoded.data) == decoded.step * decoded.height
+                scores = struct.unpack("<%df" % (decoded.width * decoded.height), decoded.data)
+                assert all(0.0 <= v <= 1.0 for v in scores), (min(scores), max(scores))
+                map_sizes.add((decoded.width, decoded.height))
             elif channel.topic == "/tf":
                 assert (decoded.parent_frame_id, decoded.child_frame_id) == ("base", "tool")
                 tool_z.append(decoded.translation.z)

@@ -88,7 +88,7 @@ fn a_pick_is_recorded_for_foxglove_and_replayed_with_the_same_answers() {
     }
     for (t, schema) in [
         ("/wrist/image", "foxglove.CompressedImage"),
-        ("/plugin/heatmap", "foxglove.CompressedImage"),
+        ("/plugin/heatmap", "foxglove.RawImage"),
         ("/plugin/peak", "foxglove.ImageAnnotations"),
         ("/tf", "foxglove.FrameTransform"),
         ("/log", "foxglove.Log"),

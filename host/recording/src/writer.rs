@@ -5,7 +5,7 @@ use crate::Error;
 use crate::topics::{self, Topic};
 use foxglove::messages::{
     CircleAnnotation, Color, CompressedImage, FrameTransform, ImageAnnotations, Log, Point2,
-    PointsAnnotation, Quaternion, TextAnnotation, Timestamp, Vector3, points_annotation,
+    PointsAnnotation, Quaternion, RawImage, TextAnnotation, Timestamp, Vector3, points_annotation,
 };
 use foxglove::{
     Channel, ChannelBuilder, Context, Encode, McapWriteOptions, McapWriter, PartialMetadata, RawChannel,
@@ -183,7 +183,7 @@ impl Recorder {
         true
     }
 
-    /// The plugin's activation map (0..1 row by row), as a grey PNG on `/plugin/heatmap`.
+    /// The plugin's activation map (0..1 row by row), as a 32FC1 RawImage on `/plugin/heatmap`.
     pub fn map(&self, width: u32, height: u32, values: &[f32]) {
         if values.len() == (width as usize) * (height as usize) {
             self.send(Item::Map {
@@ -247,7 +247,7 @@ struct Worker {
     _context: Arc<Context>,
     handle: Option<foxglove::McapWriterHandle<std::io::BufWriter<std::fs::File>>>,
     frame: Channel<CompressedImage>,
-    map: Channel<CompressedImage>,
+    map: Channel<RawImage>,
     peak: Channel<ImageAnnotations>,
     log: Channel<Log>,
     tool: Channel<FrameTransform>,
@@ -400,14 +400,20 @@ impl Worker {
                 height,
                 values,
             } => {
-                let grey: Vec<u8> = values
-                    .iter()
-                    .map(|v| (v.clamp(0.0, 1.0) * 255.0).round() as u8)
-                    .collect();
-                let png = png(width, height, &grey, image::ExtendedColorType::L8)
-                    .map_err(|e| file_error(&self.path, e))?;
-                if self.admit(png.len(), false) {
-                    self.map.log_with_time(&compressed(t, png), t);
+                // The scores themselves (32-bit floats): Foxglove's image panel lays a colour
+                // map of a chosen range over them; a grey PNG of a map peaking at 0.2 is black.
+                let data: Vec<u8> = values.iter().flat_map(|v| v.to_le_bytes()).collect();
+                let msg = RawImage {
+                    timestamp: stamp(t),
+                    frame_id: "plugin".into(),
+                    width,
+                    height,
+                    encoding: "32FC1".into(),
+                    step: width * 4,
+                    data: data.into(),
+                };
+                if self.admit(msg.encoded_len().unwrap_or(0), false) {
+                    self.map.log_with_time(&msg, t);
                 }
             }
             Item::Peak { t, u, v, yaw_deg } => {
