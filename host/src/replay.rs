@@ -5,8 +5,9 @@
 
 use anyhow::Context;
 use plugin_folder::Needs;
-use plugin_runtime::{Action, Limits, Plugin, Runtime};
+use plugin_runtime::{Action, Limits, Loaded, Plugin, Runtime};
 use serde_json::Value;
+use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Duration;
@@ -52,10 +53,13 @@ pub fn replay(a: &ReplayArgs) -> anyhow::Result<Replayed> {
         a.recording.display()
     );
     let mut out = Replayed::default();
+    // One engine and one compile per component for the whole recording: a run of many picks
+    // has a servo phase each, of the same plugin.
+    let mut loader = Loader::default();
     for servo in &servos {
         let s = Session::of(&servo.session)
             .with_context(|| format!("{}: a servo session", a.recording.display()))?;
-        let (mut plugin, what) = load(a, &s)?;
+        let (mut plugin, what) = load(a, &s, &mut loader)?;
         println!(
             "servo {} ({}, {}): {} steps recorded; replaying with {what}",
             s.servo,
@@ -173,8 +177,16 @@ impl Session {
     }
 }
 
+/// The runtime (made for the first session, with its workspace's compiled-code cache) and the
+/// components compiled so far.
+#[derive(Default)]
+struct Loader {
+    runtime: Option<Arc<Runtime>>,
+    loaded: HashMap<PathBuf, Loaded>,
+}
+
 /// The plugin to replay with, as the arguments say, and how to name it.
-fn load(a: &ReplayArgs, s: &Session) -> anyhow::Result<(Plugin, String)> {
+fn load(a: &ReplayArgs, s: &Session, loader: &mut Loader) -> anyhow::Result<(Plugin, String)> {
     let (wasm, model, what) = match (&a.wasm, &a.plugin) {
         (Some(wasm), _) => (wasm.clone(), s.model.clone(), wasm.display().to_string()),
         (None, Some(name)) => {
@@ -198,14 +210,21 @@ fn load(a: &ReplayArgs, s: &Session) -> anyhow::Result<(Plugin, String)> {
         Some(c) => format!("{what}, settings {c}"),
         None => what,
     };
-    let cache = s.workspace.join("cache").join("plugins");
-    let runtime = Arc::new(Runtime::new(cache.is_dir().then_some(cache))?);
-    let loaded = runtime.load(&wasm)?;
+    if loader.runtime.is_none() {
+        let cache = s.workspace.join("cache").join("plugins");
+        loader.runtime = Some(Arc::new(Runtime::new(cache.is_dir().then_some(cache))?));
+    }
+    let runtime = loader.runtime.clone().expect("made above");
+    if !loader.loaded.contains_key(&wasm) {
+        let loaded = runtime.load(&wasm)?;
+        loader.loaded.insert(wasm.clone(), loaded);
+    }
+    let loaded = &loader.loaded[&wasm];
     let bytes = match &model {
         Some(m) => read(m)?,
         None => vec![],
     };
-    let plugin = runtime.instantiate(&loaded, s.limits, &bytes, &config)?;
+    let plugin = runtime.instantiate(loaded, s.limits, &bytes, &config)?;
     Ok((plugin, what))
 }
 

@@ -195,12 +195,12 @@ impl Report {
 
     /// Records a finished step and rewrites `timings.json`.
     pub fn timing(&self, t: Timing) {
-        let mut all = self.timings.lock().unwrap_or_else(|e| e.into_inner());
         if let Some(r) = &self.recorder {
             r.json(recording::Topic::Step, &t);
             // A step's end is on disk as the step is: a host killed later loses none of it.
             r.flush();
         }
+        let mut all = self.timings.lock().unwrap_or_else(|e| e.into_inner());
         all.push(t);
         let _ = write_json(&self.dir.join("timings.json"), &*all);
     }
