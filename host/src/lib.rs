@@ -8,12 +8,14 @@
 //! - [`ctx`]: what every primitive works with; [`schema`]: JSON Schemas for editors
 //! - [`record`]: the run's MCAP recording fed from the cell's traffic; [`replay`]: a
 //!   recording's frames shown to a plugin again
+//! - [`serve`]: the operator's web page (`cellhost serve`); [`live`]: what a run shows it
 //! - [`plugin_cli`]: `cellhost plugin new|check|install|list|remove`; [`plugin_new`]: the skeleton
 
 pub mod ctx;
 pub mod eval;
 pub mod exec;
 pub mod layout;
+pub mod live;
 pub mod pendant;
 pub mod plugin_cli;
 pub mod plugin_new;
@@ -23,4 +25,5 @@ pub mod replay;
 pub mod report;
 pub mod run;
 pub mod schema;
+pub mod serve;
 pub mod value;

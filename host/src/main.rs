@@ -102,6 +102,34 @@ enum Command {
         #[arg(long, default_value_t = 10)]
         show: usize,
     },
+    /// The operator's web page: the live camera, the programs (Run, Stop), the teach wizard and
+    /// the reports. One page drives the cell at a time; the others watch.
+    Serve {
+        #[arg(long, default_value = concat!(env!("CARGO_MANIFEST_DIR"), "/../cells/panda-blocks/cell.yaml"))]
+        cell: PathBuf,
+        /// The programs the page lists and runs (default: programs/ beside cell.yaml).
+        #[arg(long)]
+        programs: Option<PathBuf>,
+        #[arg(long = "skills")]
+        skills: Vec<PathBuf>,
+        /// Demos, models and reports of the page's runs (default: the one its programs name).
+        #[arg(long)]
+        workspace: Option<PathBuf>,
+        #[arg(long)]
+        connect: Vec<String>,
+        /// Where the page is served. Another address than loopback needs --token.
+        #[arg(long, default_value = "127.0.0.1:8080")]
+        listen: std::net::SocketAddr,
+        /// A secret every request must carry (`/?token=...`); required off loopback. Else
+        /// the CELLHOST_TOKEN environment variable (not seen by `ps`).
+        #[arg(long)]
+        token: Option<String>,
+        #[arg(long)]
+        plugins: Option<PathBuf>,
+        /// Train for this many iterations instead of the recipe's (quick runs).
+        #[arg(long)]
+        train_iterations: Option<usize>,
+    },
     /// The terminal teach pendant: move and turn the gripper with keys, Enter prints the pose.
     Jog {
         #[arg(long, default_value = concat!(env!("CARGO_MANIFEST_DIR"), "/../cells/panda-blocks/cell.yaml"))]
@@ -165,6 +193,18 @@ fn default_plugins() -> PathBuf {
         .ok()
         .and_then(|e| Some(e.parent()?.parent()?.join("plugins")))
         .unwrap_or_else(|| PathBuf::from("target/plugins"))
+}
+
+fn run_options(train_iterations: Option<usize>) -> cellhost::ctx::RunOptions {
+    cellhost::ctx::RunOptions {
+        plugins_dir: default_plugins(),
+        train_iterations,
+        // A cold cache is compiled by a child: the compiler's memory leaves with it
+        // (docs/benchmarks.md, the soak).
+        compiler: std::env::current_exe()
+            .ok()
+            .map(|me| (me, vec!["compile-plugin".into()])),
+    }
 }
 
 fn skills_or_default(skills: Vec<PathBuf>) -> Vec<PathBuf> {
@@ -305,15 +345,9 @@ fn main() -> ExitCode {
                 record: !no_record,
                 record_to: record,
                 record_cap_mb,
-                options: cellhost::ctx::RunOptions {
-                    plugins_dir: default_plugins(),
-                    train_iterations,
-                    // A cold cache is compiled by a child: the compiler's memory leaves
-                    // with it (docs/benchmarks.md, the soak).
-                    compiler: std::env::current_exe()
-                        .ok()
-                        .map(|me| (me, vec!["compile-plugin".into()])),
-                },
+                options: run_options(train_iterations),
+                stop: None,
+                live: None,
             };
             match run(args) {
                 Ok(Ended::Done) => ExitCode::SUCCESS,
@@ -322,6 +356,41 @@ fn main() -> ExitCode {
                 Ok(Ended::Interrupted) => ExitCode::from(130),
                 Err(e) => {
                     eprintln!("cellhost: {e:#}");
+                    ExitCode::from(3)
+                }
+            }
+        }
+        Command::Serve {
+            cell,
+            programs,
+            skills,
+            workspace,
+            connect,
+            listen,
+            token,
+            plugins,
+            train_iterations,
+        } => {
+            let programs = programs.unwrap_or_else(|| {
+                cell.parent()
+                    .unwrap_or(std::path::Path::new("."))
+                    .join("programs")
+            });
+            let args = cellhost::serve::ServeArgs {
+                cell,
+                programs,
+                skills: skills_or_default(skills),
+                workspace,
+                connect,
+                listen,
+                token: token.or_else(|| std::env::var("CELLHOST_TOKEN").ok()),
+                plugins,
+                options: run_options(train_iterations),
+            };
+            match cellhost::serve::serve(args) {
+                Ok(()) => ExitCode::SUCCESS,
+                Err(e) => {
+                    eprintln!("cellhost serve: {e:#}");
                     ExitCode::from(3)
                 }
             }

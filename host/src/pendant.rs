@@ -1,11 +1,13 @@
-//! The terminal teach pendant: keys move and turn the gripper, Enter confirms the pose.
-//! Used by `cellhost jog` and by a teach step guided `by: pendant`.
+//! The teach pendant: keys (or the operator page's buttons) move and turn the gripper, Enter
+//! (or the page's Confirm) confirms the pose. Used by `cellhost jog` and by a teach step
+//! guided `by: pendant`.
 //!
 //! A terminal reports key presses (and their auto-repeat), not releases: a key keeps the arm
 //! moving for HOLD after its last press, so holding a key moves smoothly and letting go stops
 //! within HOLD. Twists are streamed at RATE; the cell's deadman stops the arm if this dies.
 
 use crate::ctx::{Ctx, T};
+use crate::live::{Event as Shown, Jog};
 use cell_client::Cell;
 use cell_protocol::{Pose, Twist};
 use crossterm::event::{self, Event, KeyCode, KeyEventKind};
@@ -38,50 +40,43 @@ impl Drop for Raw {
     }
 }
 
-/// Runs the pendant until Enter (returns the tool pose) or Esc (an error).
-pub fn jog(cell: &Cell, title: &str) -> anyhow::Result<Pose> {
-    anyhow::ensure!(
-        std::io::stdin().is_terminal(),
-        "the teach pendant needs an interactive terminal (for scripted runs in the simulator, guide with by: sim_operator)"
-    );
-    eprintln!("{title}\r\n{KEYS}\r");
-    let _raw = Raw::enter()?;
-    let mut speed = SPEEDS[1];
+/// What an operator does at a pendant.
+enum Input {
+    /// Move at this twist for HOLD (a held key or button repeats it).
+    Move(Twist),
+    Confirm,
+    Abort,
+    /// A key that changed a setting, or none.
+    Other,
+}
+
+/// Streams twists at RATE from what `input` says (each call waits at most the time it is
+/// given; None when nothing came) until Confirm (the tool pose) or Abort. `show` gets the
+/// cell's state every SHOW.
+fn drive(
+    cell: &Cell,
+    input: &mut dyn FnMut(Duration) -> anyhow::Result<Option<Input>>,
+    show: &mut dyn FnMut(&cell_protocol::State),
+) -> anyhow::Result<Pose> {
     let mut held: Option<(Twist, Instant)> = None;
     let mut shown = Instant::now() - SHOW;
     let result = 'jog: loop {
         if let Err(e) = cell.check() {
             break Err(e.into());
         }
-        // Every key that is waiting, not one per pass: on a busy controller a backlog of
+        // Everything that is waiting, not one per pass: on a busy controller a backlog of
         // auto-repeats would keep the arm moving after the operator let go.
         let mut wait = RATE;
-        while event::poll(wait)? {
+        while let Some(i) = input(wait)? {
             wait = Duration::ZERO;
-            let Event::Key(k) = event::read()? else {
-                continue;
-            };
-            if k.kind == KeyEventKind::Release {
-                continue;
-            }
-            let (v, w) = (speed, speed * 8.0);
-            let t = |x, y, z, wz| Some((Twist::new(x, y, z, wz), Instant::now()));
-            match k.code {
-                KeyCode::Right => held = t(v, 0.0, 0.0, 0.0),
-                KeyCode::Left => held = t(-v, 0.0, 0.0, 0.0),
-                KeyCode::Up => held = t(0.0, v, 0.0, 0.0),
-                KeyCode::Down => held = t(0.0, -v, 0.0, 0.0),
-                KeyCode::PageUp => held = t(0.0, 0.0, v, 0.0),
-                KeyCode::PageDown => held = t(0.0, 0.0, -v, 0.0),
-                KeyCode::Char('q') => held = t(0.0, 0.0, 0.0, w),
-                KeyCode::Char('e') => held = t(0.0, 0.0, 0.0, -w),
-                KeyCode::Char(c @ '1'..='3') => speed = SPEEDS[c as usize - '1' as usize],
-                KeyCode::Enter => {
+            match i {
+                Input::Move(t) => held = Some((t, Instant::now())),
+                Input::Confirm => {
                     let _ = cell.twist(&Twist::zero());
                     break 'jog Ok(cell.fresh_state(T)?.ee_pose);
                 }
-                KeyCode::Esc => break 'jog Err(anyhow::anyhow!("the operator aborted at the pendant")),
-                _ => {}
+                Input::Abort => break 'jog Err(anyhow::anyhow!("the operator aborted at the pendant")),
+                Input::Other => {}
             }
         }
         let twist = match held {
@@ -93,26 +88,129 @@ pub fn jog(cell: &Cell, title: &str) -> anyhow::Result<Pose> {
             && let Ok(s) = cell.state(Duration::from_millis(1))
         {
             shown = Instant::now();
+            show(&s);
+        }
+    };
+    let _ = cell.twist(&Twist::zero());
+    result
+}
+
+/// The terminal's keys as pendant inputs (`speed`: the jog speed the number keys set).
+fn key(wait: Duration, speed: &mut f64) -> anyhow::Result<Option<Input>> {
+    if !event::poll(wait)? {
+        return Ok(None);
+    }
+    let Event::Key(k) = event::read()? else {
+        return Ok(Some(Input::Other));
+    };
+    if k.kind == KeyEventKind::Release {
+        return Ok(Some(Input::Other));
+    }
+    let (v, w) = (*speed, *speed * 8.0);
+    let t = |x, y, z, wz| Input::Move(Twist::new(x, y, z, wz));
+    Ok(Some(match k.code {
+        KeyCode::Right => t(v, 0.0, 0.0, 0.0),
+        KeyCode::Left => t(-v, 0.0, 0.0, 0.0),
+        KeyCode::Up => t(0.0, v, 0.0, 0.0),
+        KeyCode::Down => t(0.0, -v, 0.0, 0.0),
+        KeyCode::PageUp => t(0.0, 0.0, v, 0.0),
+        KeyCode::PageDown => t(0.0, 0.0, -v, 0.0),
+        KeyCode::Char('q') => t(0.0, 0.0, 0.0, w),
+        KeyCode::Char('e') => t(0.0, 0.0, 0.0, -w),
+        KeyCode::Char(c @ '1'..='3') => {
+            *speed = SPEEDS[c as usize - '1' as usize];
+            Input::Other
+        }
+        KeyCode::Enter => Input::Confirm,
+        KeyCode::Esc => Input::Abort,
+        _ => Input::Other,
+    }))
+}
+
+/// Runs the terminal pendant until Enter (returns the tool pose) or Esc (an error).
+pub fn jog(cell: &Cell, title: &str) -> anyhow::Result<Pose> {
+    anyhow::ensure!(
+        std::io::stdin().is_terminal(),
+        "the teach pendant needs an interactive terminal or the operator's page (`cellhost serve`); for scripted runs in the simulator, guide with by: sim_operator"
+    );
+    eprintln!("{title}\r\n{KEYS}\r");
+    let _raw = Raw::enter()?;
+    let mut speed = SPEEDS[1];
+    let shown_speed = std::cell::Cell::new(speed);
+    let result = drive(
+        cell,
+        &mut |wait| {
+            let i = key(wait, &mut speed);
+            shown_speed.set(speed);
+            i
+        },
+        &mut |s| {
             let [x, y, z] = s.ee_pose.xyz();
             eprint!(
                 "\r  tool [{x:.3}, {y:.3}, {z:.3}] yaw {:6.1} deg  speed {:.0} mm/s   ",
                 s.ee_pose.yaw().to_degrees(),
-                speed * 1e3
+                shown_speed.get() * 1e3
             );
             let _ = std::io::stderr().flush();
-        }
-    };
-    let _ = cell.twist(&Twist::zero());
+        },
+    );
     eprintln!("\r");
     result
 }
 
-/// A teach step guided by a person: jog to the grasp pose of `object`, confirm.
+/// The page's pendant (`cellhost serve`): jogs as the page sends them, until it confirms.
+fn page(cell: &Cell, jogs: &std::sync::mpsc::Receiver<Jog>) -> anyhow::Result<Pose> {
+    use std::sync::mpsc::RecvTimeoutError;
+    drive(
+        cell,
+        &mut |wait| match jogs.recv_timeout(wait) {
+            Ok(Jog::Move([vx, vy, vz, wz])) => {
+                // The page's numbers are capped as the terminal's fastest key is.
+                let c = |v: f64, max: f64| if v.is_finite() { v.clamp(-max, max) } else { 0.0 };
+                let (v, w) = (SPEEDS[2], SPEEDS[2] * 8.0);
+                Ok(Some(Input::Move(Twist::new(
+                    c(vx, v),
+                    c(vy, v),
+                    c(vz, v),
+                    c(wz, w),
+                ))))
+            }
+            Ok(Jog::Confirm) => Ok(Some(Input::Confirm)),
+            Ok(Jog::Abort) => Ok(Some(Input::Abort)),
+            Err(RecvTimeoutError::Timeout) => Ok(None),
+            Err(RecvTimeoutError::Disconnected) => Ok(Some(Input::Abort)),
+        },
+        &mut |_| {},
+    )
+}
+
+/// A teach step guided by a person: jog to the grasp pose of `object`, confirm. On the
+/// operator's page when the run was started from it, else in the terminal.
 pub fn guide(ctx: &mut Ctx, object: &str) -> anyhow::Result<Pose> {
-    ctx.report.log(format!(
-        "  guide the gripper to the grasp pose of {object}, then press Enter"
-    ));
-    let pose = jog(&ctx.cell, &format!("teach {object}: the pendant"))?;
+    let pose = match ctx.report.live().cloned() {
+        Some(live) => {
+            ctx.report.log(format!(
+                "  guide the gripper to the grasp pose of {object} with the page's pendant, then confirm"
+            ));
+            let jogs = live.take_pendant();
+            live.send(Shown::Guide {
+                object: object.into(),
+                waiting: true,
+            });
+            let pose = page(&ctx.cell, &jogs);
+            live.send(Shown::Guide {
+                object: object.into(),
+                waiting: false,
+            });
+            pose?
+        }
+        None => {
+            ctx.report.log(format!(
+                "  guide the gripper to the grasp pose of {object}, then press Enter"
+            ));
+            jog(&ctx.cell, &format!("teach {object}: the pendant"))?
+        }
+    };
     ctx.report.log(format!(
         "  the operator confirmed {}",
         crate::value::Value::Pose(pose)

@@ -28,6 +28,8 @@ pub struct Report {
     timings: Mutex<Vec<Timing>>,
     /// The run's MCAP recording (`cellhost run --record`), when it makes one.
     recorder: Option<Arc<recording::Recorder>>,
+    /// The operator's page (`cellhost serve`), when the run was started from it.
+    live: Option<Arc<crate::live::Live>>,
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -104,6 +106,7 @@ impl Report {
             start: Instant::now(),
             timings: Mutex::new(vec![]),
             recorder: None,
+            live: None,
         };
         write_json(
             &report.dir.join("outcome.json"),
@@ -132,6 +135,15 @@ impl Report {
         self.recorder.as_ref()
     }
 
+    /// Shows the run on the operator's page as it goes.
+    pub fn watch(&mut self, live: Arc<crate::live::Live>) {
+        self.live = Some(live);
+    }
+
+    pub fn live(&self) -> Option<&Arc<crate::live::Live>> {
+        self.live.as_ref()
+    }
+
     pub fn elapsed_s(&self) -> f64 {
         self.start.elapsed().as_secs_f64()
     }
@@ -144,6 +156,9 @@ impl Report {
         // One write per line: a process killed between two writes leaves whole lines.
         let _ = f.write_all(format!("{line}\n").as_bytes());
         drop(f);
+        if let Some(l) = &self.live {
+            l.send(crate::live::Event::Log { line: line.clone() });
+        }
         if let Some(r) = &self.recorder {
             let level = match line.contains("FAILED") {
                 true => recording::Level::Error,
@@ -195,6 +210,13 @@ impl Report {
 
     /// Records a finished step and rewrites `timings.json`.
     pub fn timing(&self, t: Timing) {
+        if let Some(l) = &self.live {
+            l.send(crate::live::Event::Step {
+                step: t.step.clone(),
+                duration_s: t.duration_s,
+                ok: t.ok,
+            });
+        }
         if let Some(r) = &self.recorder {
             r.json(recording::Topic::Step, &t);
             // A step's end is on disk as the step is: a host killed later loses none of it.

@@ -33,6 +33,10 @@ pub struct RunArgs {
     pub record_to: Option<PathBuf>,
     pub record_cap_mb: u64,
     pub options: RunOptions,
+    /// Stops the run when set; None: Ctrl-C does (a handler is installed).
+    pub stop: Option<Arc<AtomicBool>>,
+    /// The operator's page, when it started the run: it sees the run as it goes.
+    pub live: Option<Arc<crate::live::Live>>,
 }
 
 /// How a run ended, as the exit code says it.
@@ -81,7 +85,7 @@ pub fn interrupt_flag() -> anyhow::Result<Arc<AtomicBool>> {
 }
 
 /// The path absolute and without `.` or `..` (for the log and the report: where things went).
-fn tidy(p: &Path) -> PathBuf {
+pub(crate) fn tidy(p: &Path) -> PathBuf {
     let abs = std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf());
     let mut out = PathBuf::new();
     for c in abs.components() {
@@ -151,13 +155,28 @@ pub fn run(mut args: RunArgs) -> anyhow::Result<Ended> {
     let mut report = Report::create(&workspace, program.name.as_str(), &args.program)
         .context("the run's report folder cannot be written; nothing was sent to the cell")?;
     eprintln!("report: {}", report.dir.display());
+    let report_name = report
+        .dir
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    if let Some(live) = &args.live {
+        report.watch(live.clone());
+        live.send(crate::live::Event::RunStarted {
+            program: program.name.as_str().into(),
+            report: report_name.clone(),
+        });
+    }
     if args.record {
         let at = report
             .record(args.record_to.as_deref(), args.record_cap_mb << 20)
             .context("nothing was sent to the cell")?;
         eprintln!("recording: {}", at.display());
     }
-    let stop = interrupt_flag()?;
+    let stop = match &args.stop {
+        Some(s) => s.clone(),
+        None => interrupt_flag()?,
+    };
     let endpoints = endpoints(&config, &args.connect, args.via_router);
     let mut cell = Cell::connect(&config, &endpoints)?;
     cell.interrupt_on(stop.clone());
@@ -178,9 +197,13 @@ pub fn run(mut args: RunArgs) -> anyhow::Result<Ended> {
     let result = Runner::new(&mut ctx, &checked.report, &checked.skills).run(&program.steps);
     ctx.halt();
     let interrupted = stop.load(Ordering::SeqCst);
+    let by = match args.stop {
+        Some(_) => "Stop on the operator's page",
+        None => "Ctrl-C",
+    };
     let error = result.as_ref().err().map(|e| {
         if interrupted {
-            format!("interrupted (Ctrl-C) at {}: the arm was stopped", e.place)
+            format!("interrupted ({by}) at {}: the arm was stopped", e.place)
         } else {
             format!("{e}; the arm was stopped")
         }
@@ -197,6 +220,13 @@ pub fn run(mut args: RunArgs) -> anyhow::Result<Ended> {
         wall_s: ctx.report.elapsed_s(),
     });
     eprintln!("report: {}", ctx.report.dir.display());
+    if let Some(live) = &args.live {
+        live.send(crate::live::Event::RunEnded {
+            ok: error.is_none(),
+            error: error.clone(),
+            report: report_name,
+        });
+    }
     Ok(match (error, interrupted) {
         (None, _) => Ended::Done,
         (Some(_), true) => Ended::Interrupted,

@@ -164,6 +164,44 @@ impl Drop for Sim {
     }
 }
 
+/// `cellhost serve` against `sim` on a free port, its programs in `programs`, its runs in
+/// `workspace`; killed when dropped.
+pub struct Serve {
+    child: Child,
+    pub url: String,
+    log: Arc<Mutex<String>>,
+}
+
+impl Serve {
+    pub fn start(sim: &Sim, programs: &Path, workspace: &Path) -> Self {
+        let url = format!("http://127.0.0.1:{}/", free_port());
+        let mut cmd = Command::new(bin("cellhost"));
+        cmd.arg("serve")
+            .args(["--connect", &sim.endpoint])
+            .arg("--programs")
+            .arg(programs)
+            .arg("--workspace")
+            .arg(workspace)
+            .args([
+                "--listen",
+                url.trim_start_matches("http://").trim_end_matches('/'),
+            ]);
+        let (child, log) = start_until_ready(cmd, "serving");
+        Self { child, url, log }
+    }
+
+    pub fn log(&self) -> String {
+        self.log.lock().unwrap_or_else(|e| e.into_inner()).clone()
+    }
+}
+
+impl Drop for Serve {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
 /// A zenoh router as its own process (`cellctl router`) on a port; killed when dropped.
 pub struct Router {
     child: Child,

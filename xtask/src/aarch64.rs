@@ -3,9 +3,8 @@
 //! are installed on first use; then clippy for aarch64 with `-D warnings`, and the kernel
 //! crates' unit tests run under qemu, NEON against the plain loops.
 
-use crate::util::{cargo_with, output, sh};
+use crate::util::{apt_install, cargo_with, have};
 use anyhow::Context;
-use std::process::Command;
 
 const TARGET: &str = "aarch64-unknown-linux-gnu";
 /// The crates with hand-written kernels. The rest of the host has no target-specific code,
@@ -36,24 +35,13 @@ pub fn test() -> anyhow::Result<()> {
     cargo_with(&test, &env)
 }
 
-/// Debian's aarch64 gcc and qemu-user, installed where missing (as root, or through sudo).
+/// Debian's aarch64 gcc and qemu-user, installed where missing.
 fn tools() -> anyhow::Result<()> {
-    let have = |tool: &str| {
-        Command::new(tool)
-            .arg("--version")
-            .output()
-            .is_ok_and(|o| o.status.success())
-    };
     if have("aarch64-linux-gnu-gcc") && have("qemu-aarch64") {
-        println!("setup: aarch64-linux-gnu-gcc and qemu-aarch64 present");
+        println!("setup: aarch64-linux-gnu-gcc and qemu-user present");
         return Ok(());
     }
     println!("setup: installing Debian's gcc-aarch64-linux-gnu and qemu-user (about a minute)");
-    let root = output(Command::new("id").arg("-u")).is_ok_and(|u| u.trim() == "0");
-    let mut apt = Command::new(if root { "apt-get" } else { "sudo" });
-    if !root {
-        apt.arg("apt-get");
-    }
-    sh(apt.args(["install", "-y", "gcc-aarch64-linux-gnu", "qemu-user"]))
+    apt_install(&["gcc-aarch64-linux-gnu", "qemu-user"])
         .context("could not install the aarch64 cross compiler and qemu-user")
 }

@@ -5,8 +5,9 @@
 //! - a Python venv in .venv with the interop tools of xtask/requirements.txt
 //! - the vision plugins, built as wasm components (target/wasm32-wasip2/release/*.wasm), and
 //!   the shipped ones installed in the host build's plugin folder (target/plugins)
+//! - Debian's chromium and chromedriver: the operator's page is tested in a real browser
 
-use crate::util::{locked_version, output, sh};
+use crate::util::{apt_install, have, locked_version, output, sh};
 use anyhow::{Context, bail};
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -16,6 +17,7 @@ pub fn run(root: &Path) -> anyhow::Result<()> {
     mujoco(root)?;
     rust_target(TARGET)?;
     venv(root)?;
+    browser()?;
     plugins()?;
     install_shipped(root)
 }
@@ -80,6 +82,16 @@ fn plugins() -> anyhow::Result<()> {
         cmd.args(["-p", p]);
     }
     sh(&mut cmd)
+}
+
+/// Headless Chromium and its WebDriver for the page's tests (tests/tests/hmi.rs), from Debian.
+fn browser() -> anyhow::Result<()> {
+    if have("chromium") && have("chromedriver") {
+        println!("setup: chromium and chromedriver present");
+        return Ok(());
+    }
+    println!("setup: installing Debian's chromium and chromium-driver (apt-get; about 30 s)");
+    apt_install(&["chromium", "chromium-driver"]).context("could not install chromium and chromedriver")
 }
 
 fn python() -> String {

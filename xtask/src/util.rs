@@ -125,3 +125,21 @@ pub fn replace_section(text: &str, tag: &str, name: &str, section: &str) -> anyh
             .with_context(|| format!("`{}` is not closed", open.trim()))?;
     Ok(format!("{}{section}{}", &text[..start], &text[end..]))
 }
+
+/// Whether `tool --version` runs.
+pub fn have(tool: &str) -> bool {
+    Command::new(tool)
+        .arg("--version")
+        .output()
+        .is_ok_and(|o| o.status.success())
+}
+
+/// Installs Debian packages with apt-get (as root, or through sudo).
+pub fn apt_install(packages: &[&str]) -> anyhow::Result<()> {
+    let root = output(Command::new("id").arg("-u")).is_ok_and(|u| u.trim() == "0");
+    let mut apt = Command::new(if root { "apt-get" } else { "sudo" });
+    if !root {
+        apt.arg("apt-get");
+    }
+    sh(apt.args(["install", "-y"]).args(packages))
+}

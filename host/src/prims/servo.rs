@@ -211,6 +211,30 @@ fn record_step(
     }
 }
 
+/// A step on the operator's page: the peak and turn in the camera's own frame (the plugin saw
+/// it turned half a revolution when `half_turned`).
+fn show_step(
+    l: &crate::live::Live,
+    summary: &Summary,
+    pf: &plugin_runtime::Frame,
+    half_turned: bool,
+    action: &Action,
+) {
+    let sign = if half_turned { -1.0 } else { 1.0 };
+    let (cu, cv) = ((pf.width as f64 - 1.0) / 2.0, (pf.height as f64 - 1.0) / 2.0);
+    l.send(crate::live::Event::Answer {
+        servo: summary.servo,
+        step: summary.steps,
+        stamp_ns: pf.stamp_ns,
+        seen: action.seen,
+        aligned: action.aligned,
+        u: cu + sign * action.du as f64,
+        v: cv + sign * action.dv as f64,
+        yaw_deg: action.yaw_deg as f64,
+        score: action.score as f64,
+    });
+}
+
 /// The component and what it is configured with: the file its manifest says it needs.
 fn source(ctx: &Ctx, plugin: &str, object: &str, config: &str) -> anyhow::Result<Source> {
     // The check refused a program whose plugin was not installed; this is one removed since.
@@ -410,6 +434,9 @@ fn run_loop(
         if let Some(r) = ctx.report.recorder() {
             record_step(r, summary, &pf, half_turned, &action);
         }
+        if let Some(l) = ctx.report.live() {
+            show_step(l, summary, &pf, half_turned, &action);
+        }
         let [x, y, _] = frame.meta.ee_pose.xyz();
         summary.trace.push(TraceStep {
             t_s: (frame.meta.stamp_ns - t0) as f64 * 1e-9,
@@ -593,6 +620,13 @@ fn overlays(ctx: &Ctx, hot: &mut HotPlugin, phases: Vec<Phase>, servo: &str) {
             Ok(m) => {
                 if let Some(r) = ctx.report.recorder() {
                     r.map(m.width, m.height, &m.values);
+                }
+                if let Some(l) = ctx.report.live() {
+                    l.send(crate::live::Event::Map {
+                        width: m.width,
+                        height: m.height,
+                        values: m.values.clone(),
+                    });
                 }
                 m
             }

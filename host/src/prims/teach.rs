@@ -117,6 +117,12 @@ pub fn record_demo(ctx: &mut Ctx, args: &Args) -> anyhow::Result<Option<Value>> 
     graspnet::demo::save(&dir, &record, &frame.to_image())?;
     ctx.report
         .save_frame(&format!("demo-{object}"), &frame.to_image())?;
+    if let Some(l) = ctx.report.live() {
+        l.send(crate::live::Event::Taught {
+            object: object.into(),
+            frame: format!("frames/demo-{object}.png"),
+        });
+    }
     load_demo_at(ctx, object)
 }
 

@@ -5,7 +5,7 @@ use crate::value::{Args, Value, record};
 use anyhow::Context;
 use cell_protocol::{ClockMode, ClockRequest};
 use graspnet::demo::Demo;
-use graspnet::recipe::{Job, Recipe};
+use graspnet::recipe::{Job, JobProgress, Recipe};
 
 pub fn train_model(ctx: &mut Ctx, args: &Args) -> anyhow::Result<Option<Value>> {
     let object = args.str("object");
@@ -41,6 +41,7 @@ pub fn train_model(ctx: &mut Ctx, args: &Args) -> anyhow::Result<Option<Value>> 
     let device = burn::prelude::Device::flex().autodiff();
     let mut bars = graspnet::progress::Bars::new(job.meta.outer_iterations);
     let out = ctx.models_dir();
+    let (live, mut of) = (ctx.report.live().cloned(), 0);
     // A real cell's camera renders on its own hardware; a realtime simulator's renders on the
     // cores that train (its 30 Hz took 50 s where the same fine-tune alone took 39 s). Nothing
     // looks at frames while a model trains, so a realtime simulator stops rendering meanwhile.
@@ -67,7 +68,12 @@ pub fn train_model(ctx: &mut Ctx, args: &Args) -> anyhow::Result<Option<Value>> 
         },
         &device,
         &ctx.stop,
-        &mut |p| bars.observe(p),
+        &mut |p| {
+            if let Some(l) = &live {
+                show_progress(l, &p, &mut of);
+            }
+            bars.observe(p)
+        },
     );
     let camera = match pause_camera {
         true => ctx.cell.sim_clock(ClockRequest::camera(true), T).map(drop),
@@ -96,4 +102,33 @@ pub fn train_model(ctx: &mut Ctx, args: &Args) -> anyhow::Result<Option<Value>> 
         ("model", Value::Str(onnx.display().to_string())),
         ("validation_accuracy", Value::Num(c.validation_accuracy)),
     ])))
+}
+
+/// Training on the operator's page: every iteration and validation (`of`: the iterations of
+/// the fine-tune, as its last step said).
+fn show_progress(l: &crate::live::Live, p: &JobProgress, of: &mut usize) {
+    use graspnet::train::Progress;
+    let event = match p {
+        JobProgress::Train(Progress::Step {
+            iteration,
+            of: n,
+            loss,
+        }) => {
+            *of = *n;
+            crate::live::Event::Train {
+                iteration: *iteration,
+                of: *n,
+                loss: Some(*loss),
+                accuracy: None,
+            }
+        }
+        JobProgress::Train(Progress::Validated { iteration, accuracy }) => crate::live::Event::Train {
+            iteration: *iteration,
+            of: *of,
+            loss: None,
+            accuracy: Some(*accuracy),
+        },
+        _ => return,
+    };
+    l.send(event);
 }

@@ -1,0 +1,102 @@
+//! The operator's page (`cellhost serve`) in a real browser: headless Chromium, driven by
+//! tests/python/hmi_page.py, against the simulated cell. This side watches the cell's own
+//! state and measures how long the arm took to come to rest after Stop was clicked.
+
+use e2e::{Serve, Sim, Workspace, root};
+use std::process::Command;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, SystemTime, UNIX_EPOCH};
+
+/// Joint speeds below this (rad/s, the norm over the seven) count as at rest.
+const REST: f64 = 0.01;
+
+fn now_s() -> f64 {
+    SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .unwrap()
+        .as_secs_f64()
+}
+
+#[test]
+fn the_page_shows_the_cell_runs_a_program_and_stops_it_and_a_second_page_only_watches() {
+    let sim = Sim::start("realtime");
+    let ws = Workspace::new();
+    ws.program(
+        "good",
+        "  - {call: move_to, with: {pose: home}}\n  - {call: move_by, with: {dx: 0.1, speed: 0.02}}\n",
+    );
+    ws.program("bad", "  - {call: pick, with: {object: red_cube, lift_m: 50}}\n");
+    let serve = Serve::start(&sim, &ws.path().join("programs"), ws.path());
+
+    // The cell's states as they arrive, stamped with the wall clock the page's script uses.
+    let states: Arc<Mutex<Vec<(f64, f64)>>> = Default::default();
+    let done = Arc::new(AtomicBool::new(false));
+    let watcher = {
+        let (states, done, c) = (states.clone(), done.clone(), sim.client());
+        std::thread::spawn(move || {
+            let mut last = 0;
+            while !done.load(Ordering::SeqCst) {
+                if let Ok(s) = c.state_after(last, Duration::from_millis(500)) {
+                    last = s.stamp_ns;
+                    let speed = s.dq.iter().map(|v| v * v).sum::<f64>().sqrt();
+                    states.lock().unwrap().push((now_s(), speed));
+                }
+            }
+        })
+    };
+
+    let shots = root().join("target/hmi-screenshots");
+    std::fs::create_dir_all(&shots).unwrap();
+    let out = Command::new(root().join(".venv/bin/python"))
+        .arg(root().join("tests/python/hmi_page.py"))
+        .args(["--url", &serve.url])
+        .arg("--shots")
+        .arg(&shots)
+        .output()
+        .expect("the venv's python (cargo xtask setup)");
+    done.store(true, Ordering::SeqCst);
+    watcher.join().unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    println!("{stdout}");
+    assert!(
+        out.status.success() && stdout.contains("page ok"),
+        "the page's script failed:\n{stdout}\n{}\n--- cellhost serve:\n{}",
+        String::from_utf8_lossy(&out.stderr),
+        serve.log()
+    );
+
+    // Stop: the arm at rest within 200 ms of the click, by the cell's own state.
+    let clicked: f64 = stdout
+        .lines()
+        .find_map(|l| l.strip_prefix("stop-clicked "))
+        .and_then(|t| t.trim().parse().ok())
+        .expect("the script says when it clicked Stop");
+    let states = states.lock().unwrap();
+    let moving_before = states
+        .iter()
+        .rev()
+        .find(|(t, _)| *t < clicked)
+        .is_some_and(|(_, v)| *v > REST);
+    assert!(moving_before, "the arm was not moving when Stop was clicked");
+    let rest = states
+        .iter()
+        .position(|(t, v)| *t > clicked && *v < REST)
+        .expect("the arm came to rest");
+    let took = states[rest].0 - clicked;
+    let profile: Vec<String> = states
+        .iter()
+        .filter(|(t, _)| *t > clicked - 0.05 && *t < clicked + 0.4)
+        .map(|(t, v)| format!("{:+.0} ms {v:.3}", (t - clicked) * 1e3))
+        .collect();
+    println!("joint speed around the click (rad/s): {}", profile.join(", "));
+    println!("stop: at rest {:.0} ms after the click", took * 1e3);
+    assert!(
+        states[rest..]
+            .iter()
+            .take_while(|(t, _)| *t < clicked + 1.0)
+            .all(|(_, v)| *v < REST),
+        "the arm moved again after Stop"
+    );
+    assert!(took < 0.2, "the arm came to rest {:.0} ms after Stop", took * 1e3);
+}
