@@ -7,12 +7,16 @@ which measures from the cell's own state how long the arm took to come to rest.
 """
 
 import argparse
+import math
+import re
 import sys
 import time
 
 from selenium import webdriver
 from selenium.webdriver.chrome.service import Service
+from selenium.webdriver.common.action_chains import ActionChains
 from selenium.webdriver.common.by import By
+from selenium.webdriver.common.keys import Keys
 from selenium.webdriver.support.ui import WebDriverWait
 
 
@@ -108,9 +112,104 @@ def main():
         d.quit()
 
 
+def tool(d):
+    """The tool's pose as the page shows it: x, y, z in mm and the turn in degrees."""
+    m = re.search(r"tool \[([-\d.]+), ([-\d.]+), ([-\d.]+)\] mm, turn ([-\d.]+) deg", text(d, "#state"))
+    return [float(v) for v in m.groups()] if m else None
+
+
+def hold(d, key, error, tol):
+    """Holds `key` (the page's pendant) while error() keeps its sign and is above tol; as a
+    person would: fast when far, slow near, a pause to see where it stopped."""
+    speeds = d.find_element(By.ID, "speed")
+    for _ in range(12):
+        e = error()
+        if abs(e) <= tol:
+            return
+        far = abs(e) > 25
+        d.execute_script(f"arguments[0].value = '{0.05 if far else 0.005}'", speeds)
+        k = key(e)
+        ActionChains(d).key_down(k).perform()
+        start = time.time()
+        while time.time() - start < 30:
+            now = error()
+            if abs(now) <= (10 if far else tol / 2) or (now > 0) != (e > 0):
+                break
+            time.sleep(0.02)
+        ActionChains(d).key_up(k).perform()
+        time.sleep(0.4)
+    sys.exit(f"the pendant did not get within {tol} of the target: {error():.1f} left")
+
+
+def run_to_end(d, button, name, timeout):
+    """Presses a wizard button and waits for its run to start and end; the outcome's text."""
+    wait(d, f"{button} enabled", lambda: d.find_element(By.ID, button).is_enabled())
+    d.find_element(By.ID, button).click()
+    wait(d, f"the {name} run's start", lambda: name in text(d, "#running"), timeout=30)
+    wait(d, f"the {name} run's end", lambda: text(d, "#running") == "idle" and text(d, "#outcome") != "",
+         timeout=timeout)
+    return text(d, "#outcome")
+
+
+def wizard():
+    """Teach, train and pick a block from the page alone: jog onto it with the keyboard,
+    confirm, see the captured frame, train with the progress bar, pick."""
+    x, y, z, yaw = ARGS.grasp
+    d = browser()
+    try:
+        d.get(ARGS.url)
+        wait(d, "the cell's state", lambda: tool(d) is not None)
+        d.find_element(By.ID, "take").click()
+        wait(d, "control", lambda: text(d, "#control") == "You have control")
+        d.execute_script("document.getElementById('object').value = arguments[0]", ARGS.object)
+        d.find_element(By.ID, "teach").click()
+        wait(d, "the pendant", lambda: d.find_element(By.ID, "pendant").is_displayed(), timeout=60)
+        body = d.find_element(By.TAG_NAME, "body")
+        body.click()  # the keys go to the page, not a form field
+        t0 = time.time()
+        turn = lambda: (yaw - tool(d)[3] + 180) % 360 - 180
+        hold(d, lambda e: "q" if e > 0 else "e", turn, 1.0)
+        hold(d, lambda e: Keys.ARROW_RIGHT if e > 0 else Keys.ARROW_LEFT, lambda: x - tool(d)[0], 1.5)
+        hold(d, lambda e: Keys.ARROW_UP if e > 0 else Keys.ARROW_DOWN, lambda: y - tool(d)[1], 1.5)
+        hold(d, lambda e: Keys.PAGE_UP if e > 0 else Keys.PAGE_DOWN, lambda: z - tool(d)[2], 1.5)
+        print(f"guided in {time.time() - t0:.1f} s to {tool(d)}", flush=True)
+        d.find_element(By.ID, "confirm").click()
+        wait(d, "the captured frame", lambda: d.execute_script(
+            "const i = document.getElementById('taught'); return i.complete && i.naturalWidth > 0"), timeout=60)
+        wait(d, "the teach run's end", lambda: "done" in text(d, "#outcome"), timeout=60)
+        d.save_screenshot(f"{ARGS.shots}/hmi-taught.png")
+
+        d.execute_script("document.getElementById('recipe').value = 'single'")
+        t0 = time.time()
+        run_to_end(d, "train", "train-", 600)
+        bar = d.find_element(By.ID, "trainbar")
+        print(f"trained in {time.time() - t0:.1f} s: {text(d, '#trainline')}; {text(d, '#outcome')}", flush=True)
+        assert "done" in text(d, "#outcome"), text(d, "#outcome")
+        assert float(bar.get_attribute("value")) == float(bar.get_attribute("max")) > 1, "the progress bar"
+        assert d.execute_script("return curve.length") >= 1, "no validation point on the curve"
+        d.save_screenshot(f"{ARGS.shots}/hmi-trained.png")
+
+        wait(d, "Pick enabled", lambda: d.find_element(By.ID, "pick").is_enabled())
+        d.find_element(By.ID, "pick").click()
+        wait(d, "the pick's start", lambda: "pick-" in text(d, "#running"), timeout=30)
+        wait(d, "the servo's answers on the live view", lambda: re.match(r"servo \d+ step", text(d, "#answer")),
+             timeout=120)
+        time.sleep(1.0)
+        d.save_screenshot(f"{ARGS.shots}/hmi-servo.png")
+        wait(d, "the pick's end", lambda: text(d, "#running") == "idle" and text(d, "#outcome") != "",
+             timeout=180)
+        print(f"pick: {text(d, '#outcome')}", flush=True)
+        assert "done" in text(d, "#outcome"), text(d, "#outcome")
+        print("wizard ok", flush=True)
+    finally:
+        d.quit()
+
+
 if __name__ == "__main__":
     p = argparse.ArgumentParser()
     p.add_argument("--url", required=True)
     p.add_argument("--shots", required=True)
+    p.add_argument("--object")
+    p.add_argument("--grasp", type=float, nargs=4, help="x y z (mm) and turn (deg) to teach at")
     ARGS = p.parse_args()
-    main()
+    wizard() if ARGS.grasp else main()

@@ -11,6 +11,10 @@ use std::time::{Duration, SystemTime, UNIX_EPOCH};
 /// Joint speeds below this (rad/s, the norm over the seven) count as at rest.
 const REST: f64 = 0.01;
 
+/// One browser and one simulator at a time: two of each on two cores made Stop's measured
+/// time the machine's load, not the page's.
+static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
+
 fn now_s() -> f64 {
     SystemTime::now()
         .duration_since(UNIX_EPOCH)
@@ -20,6 +24,7 @@ fn now_s() -> f64 {
 
 #[test]
 fn the_page_shows_the_cell_runs_a_program_and_stops_it_and_a_second_page_only_watches() {
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let sim = Sim::start("realtime");
     let ws = Workspace::new();
     ws.program(
@@ -99,4 +104,60 @@ fn the_page_shows_the_cell_runs_a_program_and_stops_it_and_a_second_page_only_wa
         "the arm moved again after Stop"
     );
     assert!(took < 0.2, "the arm came to rest {:.0} ms after Stop", took * 1e3);
+}
+
+/// The teach wizard from the page alone: the script jogs the gripper onto the red cube with
+/// the keyboard (reading the tool's pose off the page, as an operator reads the screen),
+/// confirms, sees the captured frame, trains with the progress bar, and picks. This side says
+/// where the cube lies and checks that the cell holds it at the end.
+#[test]
+fn a_block_is_taught_trained_and_picked_from_the_page_alone() {
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let sim = Sim::start("realtime");
+    let ws = Workspace::new();
+    let c = sim.client();
+    let cube = sim.truth(&c, "red_cube");
+    let [x, y, _] = cube.pose.xyz();
+    // The grasp an operator would choose: over the middle, halfway down, turned as the cube is
+    // (of its turns a half revolution apart, the one nearer the home turn, 0).
+    let yaw = [cube.yaw_deg, cube.yaw_deg + 180.0, cube.yaw_deg - 180.0]
+        .into_iter()
+        .min_by(|a, b| a.abs().total_cmp(&b.abs()))
+        .unwrap();
+    let z = (cube.top_z / 2.0 - 0.005).max(0.006);
+    ws.program("idle", "  - {call: move_to, with: {pose: home}}\n");
+    let serve = Serve::start(&sim, &ws.path().join("programs"), ws.path());
+    let shots = root().join("target/hmi-screenshots");
+    std::fs::create_dir_all(&shots).unwrap();
+    let out = Command::new(root().join(".venv/bin/python"))
+        .arg(root().join("tests/python/hmi_page.py"))
+        .args(["--url", &serve.url, "--object", "red_cube", "--grasp"])
+        .args([x * 1e3, y * 1e3, z * 1e3, yaw].map(|v| format!("{v:.2}")))
+        .arg("--shots")
+        .arg(&shots)
+        .output()
+        .expect("the venv's python (cargo xtask setup)");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    println!("{stdout}");
+    assert!(
+        out.status.success() && stdout.contains("wizard ok"),
+        "the page's script failed:\n{stdout}\n{}\n--- cellhost serve:\n{}",
+        String::from_utf8_lossy(&out.stderr),
+        serve.log()
+    );
+    assert!(
+        ws.path().join("demos/red_cube").is_dir(),
+        "no demonstration was written"
+    );
+    assert!(
+        ws.path().join("models/red_cube.onnx").is_file(),
+        "no model was written"
+    );
+    let s = c.fresh_state(e2e::T).unwrap();
+    let lifted = sim.truth(&c, "red_cube");
+    assert!(
+        s.holding && lifted.top_z > cube.top_z + 0.05,
+        "the cell does not hold the cube up: {s:?}, cube top at {:.3} m",
+        lifted.top_z
+    );
 }

@@ -87,6 +87,7 @@ pub fn serve(args: ServeArgs) -> anyhow::Result<()> {
         shutdown: stop.clone(),
     });
     camera::start(hub.clone());
+    warm_plugins(&hub);
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)
         .enable_all()
@@ -111,6 +112,37 @@ pub fn serve(args: ServeArgs) -> anyhow::Result<()> {
     hub.runs.stop(&hub);
     hub.runs.wait();
     Ok(())
+}
+
+/// Compiles the installed plugins into the workspace's cache while the operator teaches and
+/// trains: the wizard's first pick would otherwise wait for the compiler (17 s on two cores).
+fn warm_plugins(hub: &Hub) {
+    let folder = hub
+        .args
+        .plugins
+        .clone()
+        .or_else(|| hub.config.plugins.dir.clone())
+        .unwrap_or_else(|| hub.args.options.plugins_dir.clone());
+    let wasm: Vec<PathBuf> = plugin_folder::Folder::new(folder)
+        .list()
+        .into_iter()
+        .flatten()
+        .map(|i| i.wasm())
+        .collect();
+    let cache = hub.workspace.join("cache").join("plugins");
+    let compiler = hub.args.options.compiler.clone();
+    std::thread::spawn(move || {
+        let Ok(mut runtime) = plugin_runtime::Runtime::new(Some(cache)) else {
+            return;
+        };
+        if let Some((program, args)) = compiler {
+            runtime = runtime.compile_elsewhere(program, args);
+        }
+        for w in wasm {
+            // A plugin that does not load says so when a program uses it.
+            let _ = runtime.load(&w);
+        }
+    });
 }
 
 /// Resolves once Ctrl-C set `stop`.
