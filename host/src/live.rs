@@ -32,8 +32,13 @@ pub enum Event {
         yaw_deg: f64,
         score: f64,
     },
-    /// The plugin's activation map (row-major scores 0-1) of the frame it answered last.
+    /// The plugin's activation map (row-major scores 0-1) of one view of a servo phase (its
+    /// first, the aligned one), made as the phase ends, with its frame's stamp.
     Map {
+        servo: usize,
+        step: usize,
+        view: String,
+        stamp_ns: u64,
         width: u32,
         height: u32,
         values: Vec<f32>,

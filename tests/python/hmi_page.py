@@ -200,6 +200,8 @@ def wizard():
              timeout=180)
         print(f"pick: {text(d, '#outcome')}", flush=True)
         assert "done" in text(d, "#outcome"), text(d, "#outcome")
+        assert "view's heatmap" in text(d, "#insetlabel"), text(d, "#insetlabel")
+        d.save_screenshot(f"{ARGS.shots}/hmi-picked.png")
         print("wizard ok", flush=True)
     finally:
         d.quit()

@@ -174,7 +174,13 @@ pub struct Serve {
 
 impl Serve {
     pub fn start(sim: &Sim, programs: &Path, workspace: &Path) -> Self {
-        let url = format!("http://127.0.0.1:{}/", free_port());
+        Self::start_with(sim, programs, workspace, "127.0.0.1", &[])
+    }
+
+    /// Listening on `host` (the URL is loopback's all the same), with `extra` arguments.
+    pub fn start_with(sim: &Sim, programs: &Path, workspace: &Path, host: &str, extra: &[&str]) -> Self {
+        let port = free_port();
+        let url = format!("http://127.0.0.1:{port}/");
         let mut cmd = Command::new(bin("cellhost"));
         cmd.arg("serve")
             .args(["--connect", &sim.endpoint])
@@ -182,10 +188,8 @@ impl Serve {
             .arg(programs)
             .arg("--workspace")
             .arg(workspace)
-            .args([
-                "--listen",
-                url.trim_start_matches("http://").trim_end_matches('/'),
-            ]);
+            .args(["--listen", &format!("{host}:{port}")])
+            .args(extra);
         let (child, log) = start_until_ready(cmd, "serving");
         Self { child, url, log }
     }

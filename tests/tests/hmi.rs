@@ -161,3 +161,56 @@ fn a_block_is_taught_trained_and_picked_from_the_page_alone() {
         lifted.top_z
     );
 }
+
+/// One HTTP GET on 127.0.0.1 (no client crate for two requests): the status code and body.
+fn get(url: &str) -> (u16, String) {
+    use std::io::{Read, Write};
+    let rest = url.trim_start_matches("http://");
+    let (host, path) = rest
+        .split_once('/')
+        .map_or((rest, "/".to_string()), |(h, p)| (h, format!("/{p}")));
+    let mut s = std::net::TcpStream::connect(host).unwrap();
+    write!(
+        s,
+        "GET {path} HTTP/1.1\r\nHost: {host}\r\nConnection: close\r\n\r\n"
+    )
+    .unwrap();
+    let mut text = String::new();
+    s.read_to_string(&mut text).unwrap();
+    let code = text.split(' ').nth(1).and_then(|c| c.parse().ok()).unwrap_or(0);
+    (code, text)
+}
+
+/// Off loopback the page needs a token: without one the server does not start; with one,
+/// every request without it is refused.
+#[test]
+fn listening_beyond_loopback_needs_a_token_and_every_request_carries_it() {
+    let out = Command::new(e2e::bin("cellhost"))
+        .args(["serve", "--listen", "0.0.0.0:0"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && err.contains("--token"), "{err}");
+
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let sim = Sim::start("lockstep");
+    let ws = Workspace::new();
+    ws.program("idle", "  - {call: move_to, with: {pose: home}}\n");
+    let token = "a-secret-of-24-characters";
+    let serve = Serve::start_with(
+        &sim,
+        &ws.path().join("programs"),
+        ws.path(),
+        "0.0.0.0",
+        &["--token", token],
+    );
+    let wrong = format!("?token={token}x");
+    for path in ["", "api/programs", "ws", "files/x/log.txt", wrong.as_str()] {
+        let (code, _) = get(&format!("{}{path}", serve.url));
+        assert_eq!(code, 401, "{path} without the token");
+    }
+    let (code, page) = get(&format!("{}?token={token}", serve.url));
+    assert!(code == 200 && page.contains("<title>cellhost</title>"), "{page}");
+    let (code, programs) = get(&format!("{}api/programs?token={token}", serve.url));
+    assert!(code == 200 && programs.contains("idle.yaml"), "{programs}");
+}

@@ -7,6 +7,7 @@ use std::path::Path;
 use std::process::Command;
 
 mod first_pick;
+mod live_view;
 mod perception;
 pub mod report;
 mod train;
@@ -22,6 +23,8 @@ pub enum Which {
     /// The operator's wait: a new block taught, trained with the train skill's defaults and
     /// picked, on five layouts, in a realtime cell.
     FirstPick,
+    /// The operator's page's cost to the servo: picks with and without a browser showing it.
+    LiveView,
 }
 
 pub fn run(root: &Path, which: Which, seconds: f64) -> anyhow::Result<()> {
@@ -30,6 +33,7 @@ pub fn run(root: &Path, which: Which, seconds: f64) -> anyhow::Result<()> {
         Which::Train => train::run(root),
         Which::Perception => perception::run(root),
         Which::FirstPick => first_pick::run(root),
+        Which::LiveView => live_view::run(root),
     }
 }
 

@@ -62,7 +62,7 @@ enum Command {
     /// Run benchmarks (default: all), print their figures and write each into its section of
     /// docs/benchmarks.md with the date and the machine.
     Bench {
-        /// Which: `sim`, `train`, `perception`, `first-pick`.
+        /// Which: `sim`, `train`, `perception`, `first-pick`, `live-view`.
         which: Vec<bench::Which>,
         /// Simulated seconds per measurement (sim).
         #[arg(long, default_value_t = 10.0)]

@@ -323,7 +323,7 @@ pub fn servo(ctx: &mut Ctx, args: &Args) -> anyhow::Result<Option<Value>> {
         &mut phases,
     );
     ctx.halt();
-    overlays(ctx, &mut hot, phases, &format!("{object}-{n}"));
+    overlays(ctx, &mut hot, phases, &format!("{object}-{n}"), n);
     if let Some(ms) = patience {
         let _ = self::patience(ctx, ms);
     }
@@ -607,7 +607,7 @@ struct Phase {
 /// it was heading. The maps are taken here (the plugin lives on this thread), the pictures
 /// drawn on other threads (drawing and PNG encoding are slow), all joined before the servo
 /// step ends so that none is lost. A picture that cannot be made is logged, not fatal.
-fn overlays(ctx: &Ctx, hot: &mut HotPlugin, phases: Vec<Phase>, servo: &str) {
+fn overlays(ctx: &Ctx, hot: &mut HotPlugin, phases: Vec<Phase>, servo: &str, servo_number: usize) {
     let mut drawings = vec![];
     for Phase {
         step,
@@ -623,6 +623,10 @@ fn overlays(ctx: &Ctx, hot: &mut HotPlugin, phases: Vec<Phase>, servo: &str) {
                 }
                 if let Some(l) = ctx.report.live() {
                     l.send(crate::live::Event::Map {
+                        servo: servo_number,
+                        step,
+                        view: name.to_string(),
+                        stamp_ns: frame.meta.stamp_ns,
                         width: m.width,
                         height: m.height,
                         values: m.values.clone(),

@@ -82,7 +82,7 @@ fn png(frame: &cell_client::Frame, out: &mut Vec<u8>) -> image::ImageResult<()> 
 fn states(hub: &Hub) {
     loop {
         std::thread::sleep(STATE_EVERY);
-        if hub.camera.viewers.load(Ordering::SeqCst) == 0 {
+        if hub.camera.states.receiver_count() == 0 {
             continue;
         }
         let shown = match hub.cell.state(Duration::from_millis(500)) {

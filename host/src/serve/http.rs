@@ -23,6 +23,7 @@ pub(crate) fn router(hub: Arc<Hub>) -> Router {
         .route("/ws", get(ws))
         .route("/api/programs", get(programs))
         .route("/api/reports", get(reports))
+        .route("/api/demos", get(demos))
         .route("/files/{report}/{*path}", get(report_file))
         .layer(middleware::from_fn_with_state(hub.clone(), token))
         .with_state(hub)
@@ -67,7 +68,10 @@ async fn ws(
         "" => format!("a page at {from}"),
         n => format!("{n} (at {from})"),
     };
-    upgrade.on_upgrade(move |s| socket::run(s, hub, label))
+    // `frames=0`: a client that wants the events but not the camera (a status display, a
+    // script driving the cell) costs no frames.
+    let frames = q.get("frames").is_none_or(|f| f != "0");
+    upgrade.on_upgrade(move |s| socket::run(s, hub, label, frames))
 }
 
 async fn programs(State(hub): Shared) -> Response {
@@ -82,6 +86,20 @@ async fn reports(State(hub): Shared) -> Response {
         Ok(r) => Json(r).into_response(),
         Err(e) => (StatusCode::INTERNAL_SERVER_ERROR, e.to_string()).into_response(),
     }
+}
+
+/// The objects the workspace has demonstrations of.
+async fn demos(State(hub): Shared) -> Response {
+    let dir = hub.workspace.join("demos");
+    let mut taught: Vec<String> = std::fs::read_dir(&dir)
+        .into_iter()
+        .flatten()
+        .flatten()
+        .filter(|e| e.path().join("demo.yaml").is_file())
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .collect();
+    taught.sort();
+    Json(taught).into_response()
 }
 
 async fn report_file(State(hub): Shared, Path((report, path)): Path<(String, String)>) -> Response {

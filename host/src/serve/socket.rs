@@ -5,12 +5,14 @@
 
 use super::Hub;
 use crate::live::Jog;
+use axum::body::Bytes;
 use axum::extract::ws::{Message, WebSocket};
 use serde::Deserialize;
 use serde_json::json;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Duration;
+use tokio::sync::broadcast;
 use tokio::sync::broadcast::error::RecvError;
 
 static PAGES: AtomicU64 = AtomicU64::new(1);
@@ -30,16 +32,28 @@ enum Command {
     Abort,
 }
 
-/// An open page: counted while it lives, and its control given back when it closes.
+/// An open page: counted as a viewer while it takes frames, and its control given back when
+/// it closes.
 struct Page {
     hub: Arc<Hub>,
     id: u64,
+    viewer: bool,
 }
 
 impl Drop for Page {
     fn drop(&mut self) {
-        self.hub.camera.viewers.fetch_sub(1, Ordering::SeqCst);
+        if self.viewer {
+            self.hub.camera.viewers.fetch_sub(1, Ordering::SeqCst);
+        }
         self.hub.control.release(self.id);
+    }
+}
+
+/// The next frame for a page that takes them; never, for one that does not.
+async fn next_frame(frames: &mut Option<broadcast::Receiver<Bytes>>) -> Result<Bytes, RecvError> {
+    match frames {
+        Some(f) => f.recv().await,
+        None => std::future::pending().await,
     }
 }
 
@@ -47,12 +61,18 @@ fn text(v: serde_json::Value) -> Message {
     Message::Text(v.to_string().into())
 }
 
-pub(crate) async fn run(mut ws: WebSocket, hub: Arc<Hub>, label: String) {
+pub(crate) async fn run(mut ws: WebSocket, hub: Arc<Hub>, label: String, viewer: bool) {
     let id = PAGES.fetch_add(1, Ordering::SeqCst);
-    hub.camera.viewers.fetch_add(1, Ordering::SeqCst);
-    let page = Page { hub: hub.clone(), id };
+    if viewer {
+        hub.camera.viewers.fetch_add(1, Ordering::SeqCst);
+    }
+    let page = Page {
+        hub: hub.clone(),
+        id,
+        viewer,
+    };
     let mut events = hub.live.subscribe();
-    let mut frames = hub.camera.frames.subscribe();
+    let mut frames = viewer.then(|| hub.camera.frames.subscribe());
     let mut states = hub.camera.states.subscribe();
     let mut control = hub.control.watch();
     control.mark_changed();
@@ -77,7 +97,7 @@ pub(crate) async fn run(mut ws: WebSocket, hub: Arc<Hub>, label: String) {
                 Err(RecvError::Lagged(_)) => None,
                 Err(RecvError::Closed) => break,
             },
-            f = frames.recv() => match f {
+            f = next_frame(&mut frames) => match f {
                 Ok(f) => Some(Message::Binary(f)),
                 Err(RecvError::Lagged(_)) => None,
                 Err(RecvError::Closed) => break,

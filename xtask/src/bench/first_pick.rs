@@ -109,7 +109,7 @@ pub fn run(root: &Path) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn write_program(ws: &Path, name: &str, steps: &str) -> anyhow::Result<std::path::PathBuf> {
+pub(super) fn write_program(ws: &Path, name: &str, steps: &str) -> anyhow::Result<std::path::PathBuf> {
     let dir = ws.join("programs");
     std::fs::create_dir_all(&dir)?;
     let path = dir.join(format!("{name}.yaml"));
@@ -142,14 +142,7 @@ fn holds_the_cube(cellctl: &Path, endpoint: &str) -> anyhow::Result<bool> {
 
 /// The servo phase of the pick, in the realtime clock: its loop rate and the frames it used.
 fn servo_loop(report: &Path) -> anyhow::Result<()> {
-    let file = std::fs::read_dir(report)?
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .find(|p| {
-            p.file_name()
-                .is_some_and(|n| n.to_string_lossy().starts_with("servo-"))
-        })
-        .context("no servo summary in the report")?;
-    let s: Value = serde_json::from_str(&std::fs::read_to_string(&file)?)?;
+    let s = servo_summary(report)?;
     let n = |k: &str| s[k].as_f64().unwrap_or(f64::NAN);
     println!(
         "\nservo loop (realtime, 30 Hz camera): {} steps at {:.1} Hz; step median {:.1} ms, first (whole-frame search) {:.0} ms; {} camera frames unused, {} of them after steps shorter than half a frame",
@@ -161,6 +154,19 @@ fn servo_loop(report: &Path) -> anyhow::Result<()> {
         n("frames_skipped_by_fast_steps")
     );
     Ok(())
+}
+
+/// The first servo phase's summary (servo-*.json) in a report.
+pub(super) fn servo_summary(report: &Path) -> anyhow::Result<Value> {
+    let file = std::fs::read_dir(report)
+        .with_context(|| format!("{}", report.display()))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .find(|p| {
+            p.file_name()
+                .is_some_and(|n| n.to_string_lossy().starts_with("servo-"))
+        })
+        .with_context(|| format!("no servo summary in {}", report.display()))?;
+    Ok(serde_json::from_str(&std::fs::read_to_string(&file)?)?)
 }
 
 /// (step, start, duration) of every primitive of a run.

@@ -1,0 +1,169 @@
+//! `cargo xtask bench live-view`: what the operator's page costs the servo. A realtime cell and
+//! `cellhost serve`; the red cube taught and trained once (not timed); then picks on layouts
+//! nobody tuned on, alternately with a headless Chromium showing the page (the live camera
+//! and the servo's answers) and with no page open, in the order with, none, none, with, ...
+//! so that a drift of the machine falls on both alike. Compared, from each pick's
+//! servo-*.json: the servo's step time (median) and the camera frames it did not use (a frame
+//! left unused while a step ran past the next one is a control tick dropped).
+
+use super::first_pick::{servo_summary, write_program};
+use crate::cell::{Killed, start_sim_at};
+use crate::util::{output, sh};
+use anyhow::Context;
+use serde_json::Value;
+use std::io::{BufRead, BufReader};
+use std::path::Path;
+use std::process::{Command, Stdio};
+
+/// The goal: the page adds at most this to the servo's step time.
+const GOAL: f64 = 1.05;
+/// Layout seeds for the cube's shuffles: neither the development split's nor the report's.
+const LAYOUTS: std::ops::Range<u64> = 900..908;
+
+pub fn run(root: &Path) -> anyhow::Result<()> {
+    crate::util::build_suite()?;
+    let bin = |n: &str| root.join("target/debug").join(n);
+    let ws = root.join("runs/bench-live-view");
+    let (_sim, endpoint) = start_sim_at(&bin("panda-sim"), "realtime", None)?;
+    if !ws.join("models/red_cube.onnx").exists() {
+        println!("live-view: teaching and training the red cube (once, not timed)");
+        let setup = write_program(
+            &ws,
+            "live-view-setup",
+            "  - {call: teach, with: {object: red_cube, by: sim_operator}}\n  - {call: train, with: {object: red_cube}}\n",
+        )?;
+        sh(Command::new(bin("cellhost"))
+            .arg("run")
+            .arg(&setup)
+            .args(["--connect", &endpoint]))?;
+    }
+    let mut plan = vec![];
+    for (i, layout) in LAYOUTS.enumerate() {
+        let name = format!("live-view-{layout}");
+        write_program(
+            &ws,
+            &name,
+            &format!(
+                "  - {{call: gripper, with: {{action: open}}}}\n  - {{call: move_to, with: {{pose: home}}}}\n  - {{call: sim_shuffle, with: {{object: red_cube, offset_m: 0.08, turn_deg: 45, others: 3, seed: {layout}}}}}\n  - {{call: pick, with: {{object: red_cube}}}}\n"
+            ),
+        )?;
+        let page = matches!(i % 4, 0 | 3);
+        plan.push(format!("{name}.yaml:{}", if page { "page" } else { "none" }));
+    }
+    let (_serve, url) = serve(&bin("cellhost"), &endpoint, &ws)?;
+    println!(
+        "live-view: {} picks at {url}, a page watching every other pair",
+        plan.len()
+    );
+    let python = root.join(".venv/bin/python");
+    let lines = output(
+        Command::new(&python)
+            .arg(root.join("host/benches/live_view.py"))
+            .args(["--url", &url])
+            .args(&plan),
+    )?;
+    let mut rows = vec![];
+    for line in lines.lines() {
+        let r: Value = serde_json::from_str(line).with_context(|| format!("the driver said {line:?}"))?;
+        let report = ws.join("reports").join(r["report"].as_str().unwrap_or(""));
+        let servo = servo_summary(&report)?;
+        let n = |k: &str| servo[k].as_f64().unwrap_or(f64::NAN);
+        rows.push(Row {
+            program: r["program"].as_str().unwrap_or("").to_string(),
+            page: r["page"].as_bool().unwrap_or(false),
+            ok: r["ok"].as_bool().unwrap_or(false),
+            fps: r["fps"].as_f64(),
+            steps: n("steps"),
+            median_ms: n("step_ms_median"),
+            rate_hz: n("loop_rate_hz"),
+            skipped: n("frames_skipped"),
+            skipped_slow: n("frames_skipped") - n("frames_skipped_by_fast_steps"),
+        });
+    }
+    print_table(&rows);
+    Ok(())
+}
+
+struct Row {
+    program: String,
+    page: bool,
+    ok: bool,
+    fps: Option<f64>,
+    steps: f64,
+    median_ms: f64,
+    rate_hz: f64,
+    skipped: f64,
+    /// Frames left unused while a step longer than half a frame ran: ticks the loop dropped.
+    skipped_slow: f64,
+}
+
+fn print_table(rows: &[Row]) {
+    println!(
+        "\n| pick | page open | held | page fps | servo steps | step median ms | loop Hz | frames unused | of them while a step ran long |"
+    );
+    println!("|---|---|---|---|---|---|---|---|---|");
+    for r in rows {
+        println!(
+            "| {} | {} | {} | {} | {:.0} | {:.2} | {:.1} | {:.0} | {:.0} |",
+            r.program,
+            if r.page { "yes" } else { "no" },
+            if r.ok { "yes" } else { "NO" },
+            r.fps.map_or("-".into(), |f| format!("{f:.1}")),
+            r.steps,
+            r.median_ms,
+            r.rate_hz,
+            r.skipped,
+            r.skipped_slow
+        );
+    }
+    let median = |page: bool| {
+        let mut v: Vec<f64> = rows
+            .iter()
+            .filter(|r| r.page == page && r.median_ms.is_finite())
+            .map(|r| r.median_ms)
+            .collect();
+        v.sort_by(f64::total_cmp);
+        v.get(v.len() / 2).copied().unwrap_or(f64::NAN)
+    };
+    let dropped = |page: bool| {
+        rows.iter()
+            .filter(|r| r.page == page)
+            .map(|r| r.skipped_slow)
+            .sum::<f64>()
+    };
+    let (with, without) = (median(true), median(false));
+    println!(
+        "**servo step median with the page {with:.2} ms, without {without:.2} ms: {:.3}x** (goal <= {GOAL:.2}x); ticks dropped while a step ran long: {:.0} with the page, {:.0} without",
+        with / without,
+        dropped(true),
+        dropped(false)
+    );
+}
+
+/// `cellhost serve` on a free port, once it says it serves; its URL.
+fn serve(cellhost: &Path, endpoint: &str, ws: &Path) -> anyhow::Result<(Killed, String)> {
+    let port = std::net::TcpListener::bind("127.0.0.1:0")?.local_addr()?.port();
+    let mut child = Command::new(cellhost)
+        .arg("serve")
+        .args(["--connect", endpoint, "--listen", &format!("127.0.0.1:{port}")])
+        .arg("--programs")
+        .arg(ws.join("programs"))
+        .arg("--workspace")
+        .arg(ws)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .context("starting cellhost serve")?;
+    let stdout = child.stdout.take().expect("piped");
+    let serve = Killed(child);
+    let mut lines = BufReader::new(stdout).lines();
+    loop {
+        match lines.next() {
+            Some(Ok(l)) if l.starts_with("serving") => break,
+            Some(Ok(_)) => {}
+            _ => anyhow::bail!("cellhost serve exited before it served"),
+        }
+    }
+    std::thread::spawn(move || lines.for_each(drop));
+    Ok((serve, format!("http://127.0.0.1:{port}/")))
+}
