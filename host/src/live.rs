@@ -32,8 +32,9 @@ pub enum Event {
         yaw_deg: f64,
         score: f64,
     },
-    /// The plugin's activation map (row-major scores 0-1) of one view of a servo phase (its
-    /// first, the aligned one), made as the phase ends, with its frame's stamp.
+    /// The plugin's activation map (row-major scores 0-1) of a frame: of one view of a servo
+    /// phase (`view`: its first, the aligned one), made as the phase ends, or of a step's frame
+    /// while a page watches (`live`), with the frame's stamp.
     Map {
         servo: usize,
         step: usize,
@@ -41,6 +42,9 @@ pub enum Event {
         stamp_ns: u64,
         width: u32,
         height: u32,
+        /// Cell (i, j) is centred on frame pixel (offset + stride * j, offset + stride * i).
+        stride: f32,
+        offset: f32,
         values: Vec<f32>,
     },
     /// Training: an iteration done, or a validation.
@@ -96,6 +100,11 @@ impl Live {
     pub fn send(&self, e: Event) {
         // No page listening is not an error.
         let _ = self.events.send(Arc::new(e));
+    }
+
+    /// Whether a page is connected (extra work for it only then).
+    pub fn watched(&self) -> bool {
+        self.events.receiver_count() > 0
     }
 
     pub fn subscribe(&self) -> broadcast::Receiver<Arc<Event>> {

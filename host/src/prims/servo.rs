@@ -211,6 +211,42 @@ fn record_step(
     }
 }
 
+/// How often a watched servo makes a heatmap for the operator's page.
+const LIVE_MAP_EVERY: Duration = Duration::from_millis(500);
+
+/// A heatmap of the step's frame for the operator's page, at most every LIVE_MAP_EVERY while a
+/// page is connected, and only after a step that left three quarters of the frame period
+/// free (the map is one full-frame inference: the next tick must not wait for it). Not while
+/// the wrist is half turned (the plugin's frame is then the camera's turned over).
+fn live_map(
+    ctx: &Ctx,
+    last: &mut Option<Instant>,
+    (hot, pf): (&mut HotPlugin, &plugin_runtime::Frame),
+    summary: &Summary,
+    step_ms: f64,
+    frame_ms: f64,
+) {
+    let Some(l) = ctx.report.live() else { return };
+    let due = last.is_none_or(|t| t.elapsed() >= LIVE_MAP_EVERY);
+    if !l.watched() || !due || step_ms > frame_ms / 4.0 {
+        return;
+    }
+    *last = Some(Instant::now());
+    if let Ok(m) = hot.plugin().activation(pf) {
+        l.send(crate::live::Event::Map {
+            servo: summary.servo,
+            step: summary.steps,
+            view: "live".into(),
+            stamp_ns: pf.stamp_ns,
+            width: m.width,
+            height: m.height,
+            stride: m.stride,
+            offset: m.offset,
+            values: m.values,
+        });
+    }
+}
+
 /// A step on the operator's page: the peak and turn in the camera's own frame (the plugin saw
 /// it turned half a revolution when `half_turned`).
 fn show_step(
@@ -409,6 +445,7 @@ fn run_loop(
     // frame it was not).
     let mut spots: std::collections::VecDeque<[f64; 2]> = Default::default();
     let mut unsteady_logged = false;
+    let mut map_at: Option<Instant> = None;
     loop {
         ctx.cell.check()?;
         match hot.poll() {
@@ -551,6 +588,14 @@ fn run_loop(
         }
         ctx.cell
             .twist(&control_twist(&control, &frame.meta.ee_pose, &ctx.config))?;
+        live_map(
+            ctx,
+            &mut map_at,
+            (&mut *hot, &pf),
+            summary,
+            step_ms[step_ms.len() - 1],
+            frame_ms,
+        );
         // Fast: the plugin left half the frame period for the host's own work, the camera's
         // jitter and whatever else runs on the machine.
         let (seq, fast) = (frame.meta.seq, step_ms[step_ms.len() - 1] <= frame_ms / 2.0);
@@ -629,6 +674,8 @@ fn overlays(ctx: &Ctx, hot: &mut HotPlugin, phases: Vec<Phase>, servo: &str, ser
                         stamp_ns: frame.meta.stamp_ns,
                         width: m.width,
                         height: m.height,
+                        stride: m.stride,
+                        offset: m.offset,
                         values: m.values.clone(),
                     });
                 }

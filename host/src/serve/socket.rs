@@ -166,12 +166,12 @@ async fn command(page: &Page, label: &str, text: &str) -> Result<(), String> {
         Command::Run { program } => {
             let path = super::files::program_path(hub, &program)
                 .ok_or_else(|| format!("no program {program:?} in the programs folder"))?;
-            hub.runs.start(hub, path)
+            tokio::task::block_in_place(|| hub.runs.start(hub, path))
         }
         Command::Teach { object: o } => {
             let o = object(&o)?;
             let steps = format!("  - {{call: teach, with: {{object: {o}, by: pendant}}}}\n");
-            hub.runs.start_steps(hub, &format!("teach-{o}"), &steps)
+            tokio::task::block_in_place(|| hub.runs.start_steps(hub, &format!("teach-{o}"), &steps))
         }
         Command::Train { object: o, recipe } => {
             let o = object(&o)?;
@@ -179,12 +179,12 @@ async fn command(page: &Page, label: &str, text: &str) -> Result<(), String> {
                 return Err(format!("no recipe {recipe:?} (single, multi, reptile)"));
             }
             let steps = format!("  - {{call: train, with: {{object: {o}, recipe: {recipe}}}}}\n");
-            hub.runs.start_steps(hub, &format!("train-{o}"), &steps)
+            tokio::task::block_in_place(|| hub.runs.start_steps(hub, &format!("train-{o}"), &steps))
         }
         Command::Pick { object: o } => {
             let o = object(&o)?;
             let steps = format!("  - {{call: pick, with: {{object: {o}}}}}\n");
-            hub.runs.start_steps(hub, &format!("pick-{o}"), &steps)
+            tokio::task::block_in_place(|| hub.runs.start_steps(hub, &format!("pick-{o}"), &steps))
         }
         Command::Jog { twist } => jog(Jog::Move(twist)),
         Command::Confirm => jog(Jog::Confirm),

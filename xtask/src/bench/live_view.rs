@@ -26,16 +26,21 @@ pub fn run(root: &Path) -> anyhow::Result<()> {
     let ws = root.join("runs/bench-live-view");
     let (_sim, endpoint) = start_sim_at(&bin("panda-sim"), "realtime", None)?;
     if !ws.join("models/red_cube.onnx").exists() {
-        println!("live-view: teaching and training the red cube (once, not timed)");
-        let setup = write_program(
+        println!("live-view: teaching every block and training the red cube (once, not timed)");
+        let teach_all = root.join("cells/panda-blocks/programs/teach-all.yaml");
+        let train = write_program(
             &ws,
-            "live-view-setup",
-            "  - {call: teach, with: {object: red_cube, by: sim_operator}}\n  - {call: train, with: {object: red_cube}}\n",
+            "live-view-train",
+            "  - {call: train, with: {object: red_cube}}\n",
         )?;
-        sh(Command::new(bin("cellhost"))
-            .arg("run")
-            .arg(&setup)
-            .args(["--connect", &endpoint]))?;
+        for program in [teach_all.as_path(), train.as_path()] {
+            sh(Command::new(bin("cellhost"))
+                .arg("run")
+                .arg(program)
+                .arg("--workspace")
+                .arg(&ws)
+                .args(["--connect", &endpoint]))?;
+        }
     }
     let mut plan = vec![];
     for (i, layout) in LAYOUTS.enumerate() {
