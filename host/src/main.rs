@@ -473,6 +473,17 @@ fn main() -> ExitCode {
             }
         }
         Command::CompilePlugin { cache, wasm } => {
+            // A host killed outright leaves no compiler behind taking its cores: the cache
+            // entry it would write is written whole or not at all.
+            let parent = std::os::unix::process::parent_id();
+            std::thread::spawn(move || {
+                loop {
+                    std::thread::sleep(std::time::Duration::from_millis(200));
+                    if std::os::unix::process::parent_id() != parent {
+                        std::process::exit(1);
+                    }
+                }
+            });
             for w in &wasm {
                 if let Err(e) = plugin_runtime::compile_into_cache(&cache, w) {
                     eprintln!("cellhost compile-plugin: {e}");

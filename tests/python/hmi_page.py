@@ -174,6 +174,7 @@ def wizard():
         hold(d, lambda e: Keys.PAGE_UP if e > 0 else Keys.PAGE_DOWN, lambda: z - tool(d)[2], 1.5)
         print(f"guided in {time.time() - t0:.1f} s to {tool(d)}", flush=True)
         d.find_element(By.ID, "confirm").click()
+        confirmed = time.time()
         wait(d, "the captured frame", lambda: d.execute_script(
             "const i = document.getElementById('taught'); return i.complete && i.naturalWidth > 0"), timeout=60)
         wait(d, "the teach run's end", lambda: "done" in text(d, "#outcome"), timeout=60)
@@ -198,7 +199,7 @@ def wizard():
         d.save_screenshot(f"{ARGS.shots}/hmi-servo.png")
         wait(d, "the pick's end", lambda: text(d, "#running") == "idle" and text(d, "#outcome") != "",
              timeout=180)
-        print(f"pick: {text(d, '#outcome')}", flush=True)
+        print(f"pick: {text(d, '#outcome')}; confirm to the pick's end: {time.time() - confirmed:.1f} s", flush=True)
         assert "done" in text(d, "#outcome"), text(d, "#outcome")
         assert "view's heatmap" in text(d, "#insetlabel"), text(d, "#insetlabel")
         d.save_screenshot(f"{ARGS.shots}/hmi-picked.png")

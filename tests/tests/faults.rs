@@ -384,3 +384,43 @@ fn a_full_disk_fails_the_write_with_a_clear_error_and_keeps_the_previous_files()
     let moved = ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt();
     assert!(moved < 1e-4, "the arm moved {moved} m");
 }
+
+/// A host killed outright while its child compiles a plugin leaves no compiler running on
+/// the controller's cores (the child notices its parent is gone and exits).
+#[test]
+fn a_killed_host_leaves_no_plugin_compiler_behind() {
+    let cache = tempfile::tempdir().unwrap();
+    let wasm = e2e::root().join("target/plugins/vision-grasp/vision-grasp.wasm");
+    // A stand-in for the host: a shell that starts the compiler, says its pid, and waits.
+    let mut host = Command::new("sh")
+        .arg("-c")
+        .arg(r#""$0" compile-plugin --cache "$1" "$2" & echo $!; wait"#)
+        .arg(bin("cellhost"))
+        .arg(cache.path())
+        .arg(&wasm)
+        .stdout(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut line = String::new();
+    BufReader::new(host.stdout.take().unwrap())
+        .read_line(&mut line)
+        .unwrap();
+    let child = PathBuf::from(format!("/proc/{}", line.trim()));
+    std::thread::sleep(Duration::from_millis(500));
+    assert!(child.exists(), "the compiler ended at once");
+    host.kill().unwrap();
+    host.wait().unwrap();
+    let killed = Instant::now();
+    // A zombie (reaped by init soon after) counts as gone.
+    let alive = || {
+        std::fs::read_to_string(child.join("stat"))
+            .is_ok_and(|s| !s.split(") ").nth(1).unwrap_or("").starts_with('Z'))
+    };
+    while alive() {
+        assert!(
+            killed.elapsed() < Duration::from_secs(3),
+            "the compiler outlived its host by 3 s"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}

@@ -34,8 +34,9 @@ fn the_page_shows_the_cell_runs_a_program_and_stops_it_and_a_second_page_only_wa
     ws.program("bad", "  - {call: pick, with: {object: red_cube, lift_m: 50}}\n");
     let serve = Serve::start(&sim, &ws.path().join("programs"), ws.path());
 
-    // The cell's states as they arrive, stamped with the wall clock the page's script uses.
-    let states: Arc<Mutex<Vec<(f64, f64)>>> = Default::default();
+    // The cell's states as they arrive: the wall clock the page's script uses, the cell's
+    // time, the joint speed.
+    let states: Arc<Mutex<Vec<(f64, f64, f64)>>> = Default::default();
     let done = Arc::new(AtomicBool::new(false));
     let watcher = {
         let (states, done, c) = (states.clone(), done.clone(), sim.client());
@@ -45,7 +46,10 @@ fn the_page_shows_the_cell_runs_a_program_and_stops_it_and_a_second_page_only_wa
                 if let Ok(s) = c.state_after(last, Duration::from_millis(500)) {
                     last = s.stamp_ns;
                     let speed = s.dq.iter().map(|v| v * v).sum::<f64>().sqrt();
-                    states.lock().unwrap().push((now_s(), speed));
+                    states
+                        .lock()
+                        .unwrap()
+                        .push((now_s(), s.stamp_ns as f64 * 1e-9, speed));
                 }
             }
         })
@@ -77,27 +81,34 @@ fn the_page_shows_the_cell_runs_a_program_and_stops_it_and_a_second_page_only_wa
         .find_map(|l| l.strip_prefix("stop-clicked "))
         .and_then(|t| t.trim().parse().ok())
         .expect("the script says when it clicked Stop");
+    // When the states arrived: an upper bound of when the arm stopped (a realtime simulator
+    // on a busy machine falls behind the wall clock and publishes in bursts, so its own time
+    // cannot be mapped onto the page's clock).
     let states = states.lock().unwrap();
-    let moving_before = states
+    let taken: Vec<(f64, f64)> = states.iter().map(|(wall, _, v)| (*wall, *v)).collect();
+    let moving_before = taken
         .iter()
         .rev()
         .find(|(t, _)| *t < clicked)
         .is_some_and(|(_, v)| *v > REST);
     assert!(moving_before, "the arm was not moving when Stop was clicked");
-    let rest = states
+    let rest = taken
         .iter()
         .position(|(t, v)| *t > clicked && *v < REST)
         .expect("the arm came to rest");
-    let took = states[rest].0 - clicked;
-    let profile: Vec<String> = states
+    let took = taken[rest].0 - clicked;
+    let profile: Vec<String> = taken
         .iter()
-        .filter(|(t, _)| *t > clicked - 0.05 && *t < clicked + 0.4)
+        .filter(|(t, _)| *t > clicked - 0.05 && *t < clicked + 0.3)
         .map(|(t, v)| format!("{:+.0} ms {v:.3}", (t - clicked) * 1e3))
         .collect();
-    println!("joint speed around the click (rad/s): {}", profile.join(", "));
+    println!(
+        "joint speed around the click, as the states arrived (rad/s): {}",
+        profile.join(", ")
+    );
     println!("stop: at rest {:.0} ms after the click", took * 1e3);
     assert!(
-        states[rest..]
+        taken[rest..]
             .iter()
             .take_while(|(t, _)| *t < clicked + 1.0)
             .all(|(_, v)| *v < REST),

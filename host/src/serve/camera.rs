@@ -1,6 +1,6 @@
-//! The pages' view of the cell, from the server's own cell client: the wrist camera as PNG
-//! (at most [`FPS`] a second, only while a page is open: a simulator renders only for a
-//! subscriber) and the robot's state every [`STATE_EVERY`].
+//! The pages' view of the cell, from the server's own cell client: the wrist camera as PNG at
+//! half its size (at most [`FPS`] a second, only while a page is open: a simulator renders
+//! only for a subscriber) and the robot's state every [`STATE_EVERY`].
 
 use super::Hub;
 use axum::body::Bytes;
@@ -14,7 +14,7 @@ pub const FPS: f64 = 15.0;
 const STATE_EVERY: Duration = Duration::from_millis(100);
 
 pub(crate) struct Feeds {
-    /// A frame: its cell time (8 bytes, little-endian ns), then the PNG.
+    /// A frame as `encoded` makes it.
     pub frames: broadcast::Sender<Bytes>,
     /// The cell's state as the page shows it (JSON).
     pub states: broadcast::Sender<Arc<String>>,
@@ -50,33 +50,45 @@ fn frames(hub: &Hub) {
             std::thread::sleep(Duration::from_secs(1));
             continue;
         };
-        let mut sent = Instant::now() - period;
         while hub.camera.viewers.load(Ordering::SeqCst) > 0 {
+            // A frame as it arrives, then a pause: a servo step starts on the same arrival, and
+            // on a controller whose cores the step's inference fills, an encode beside it
+            // lengthens the step (docs/benchmarks.md, live-view).
+            hub.cell.skip_frames();
             let Ok(frame) = hub.cell.next_frame(Duration::from_millis(500)) else {
                 continue;
             };
-            if sent.elapsed() < period {
-                continue;
+            let taken = Instant::now();
+            std::thread::sleep(ENCODE_AFTER);
+            if let Ok(png) = encoded(&frame) {
+                let _ = hub.camera.frames.send(Bytes::from(png));
             }
-            sent = Instant::now();
-            let mut out = frame.meta.stamp_ns.to_le_bytes().to_vec();
-            if png(&frame, &mut out).is_ok() {
-                let _ = hub.camera.frames.send(Bytes::from(out));
-            }
+            std::thread::sleep(period.saturating_sub(taken.elapsed() + ENCODE_AFTER));
         }
     }
 }
 
-/// The frame as a fast-compressed PNG appended to `out` (2 ms for 640x480 here).
-fn png(frame: &cell_client::Frame, out: &mut Vec<u8>) -> image::ImageResult<()> {
+/// How long after a frame's arrival the page's copy is made.
+const ENCODE_AFTER: Duration = Duration::from_millis(12);
+
+/// The page's copy of a frame: its cell time (8 bytes, little-endian ns), the camera's width
+/// and height (2 bytes each: the servo's answers are in its pixels), then a PNG at half the
+/// size (a quarter of the encoding: 0.5 ms here, fast compression).
+fn encoded(frame: &cell_client::Frame) -> image::ImageResult<Vec<u8>> {
     use image::ImageEncoder;
     use image::codecs::png::{CompressionType, FilterType, PngEncoder};
-    PngEncoder::new_with_quality(out, CompressionType::Fast, FilterType::Sub).write_image(
-        &frame.rgb,
-        frame.meta.width,
-        frame.meta.height,
+    let (w, h) = (frame.meta.width, frame.meta.height);
+    let half = image::imageops::thumbnail(&frame.to_image(), (w / 2).max(1), (h / 2).max(1));
+    let mut out = frame.meta.stamp_ns.to_le_bytes().to_vec();
+    out.extend((w as u16).to_le_bytes());
+    out.extend((h as u16).to_le_bytes());
+    PngEncoder::new_with_quality(&mut out, CompressionType::Fast, FilterType::Sub).write_image(
+        half.as_raw(),
+        half.width(),
+        half.height(),
         image::ExtendedColorType::Rgb8,
-    )
+    )?;
+    Ok(out)
 }
 
 fn states(hub: &Hub) {

@@ -1,10 +1,12 @@
 //! `cargo xtask bench live-view`: what the operator's page costs the servo. A realtime cell and
-//! `cellhost serve`; the red cube taught and trained once (not timed); then picks on layouts
-//! nobody tuned on, alternately with a headless Chromium showing the page (the live camera
-//! and the servo's answers) and with no page open, in the order with, none, none, with, ...
-//! so that a drift of the machine falls on both alike. Compared, from each pick's
-//! servo-*.json: the servo's step time (median) and the camera frames it did not use (a frame
-//! left unused while a step ran past the next one is a control tick dropped).
+//! `cellhost serve`; every block taught and the red cube trained once (not timed); then picks
+//! on layouts nobody tuned on, each watched by a headless Chromium showing the page (the live
+//! camera and the servo's answers, decoded and drawn on this machine too), by a client that
+//! takes the frames and drops them (the server's own cost: each frame encoded and sent, the
+//! live heatmaps), or by nothing, in the order page, client, none, none, client, page, ... so
+//! that a drift of the machine falls on each alike. Compared, from each pick's servo-*.json:
+//! the servo's step time (median) and the camera frames it did not use (a frame left unused
+//! while a step ran past the next one is a control tick dropped).
 
 use super::first_pick::{servo_summary, write_program};
 use crate::cell::{Killed, start_sim_at};
@@ -18,7 +20,7 @@ use std::process::{Command, Stdio};
 /// The goal: the page adds at most this to the servo's step time.
 const GOAL: f64 = 1.05;
 /// Layout seeds for the cube's shuffles: neither the development split's nor the report's.
-const LAYOUTS: std::ops::Range<u64> = 900..908;
+const LAYOUTS: std::ops::Range<u64> = 900..912;
 
 pub fn run(root: &Path) -> anyhow::Result<()> {
     crate::util::build_suite()?;
@@ -52,8 +54,9 @@ pub fn run(root: &Path) -> anyhow::Result<()> {
                 "  - {{call: gripper, with: {{action: open}}}}\n  - {{call: move_to, with: {{pose: home}}}}\n  - {{call: sim_shuffle, with: {{object: red_cube, offset_m: 0.08, turn_deg: 45, others: 3, seed: {layout}}}}}\n  - {{call: pick, with: {{object: red_cube}}}}\n"
             ),
         )?;
-        let page = matches!(i % 4, 0 | 3);
-        plan.push(format!("{name}.yaml:{}", if page { "page" } else { "none" }));
+        // page, client, none, none, client, page, ...: a drift falls on each alike.
+        let how = ["page", "client", "none", "none", "client", "page"][i % 6];
+        plan.push(format!("{name}.yaml:{how}"));
     }
     let (_serve, url) = serve(&bin("cellhost"), &endpoint, &ws)?;
     println!(
@@ -75,7 +78,7 @@ pub fn run(root: &Path) -> anyhow::Result<()> {
         let n = |k: &str| servo[k].as_f64().unwrap_or(f64::NAN);
         rows.push(Row {
             program: r["program"].as_str().unwrap_or("").to_string(),
-            page: r["page"].as_bool().unwrap_or(false),
+            watcher: r["watcher"].as_str().unwrap_or("").to_string(),
             ok: r["ok"].as_bool().unwrap_or(false),
             fps: r["fps"].as_f64(),
             steps: n("steps"),
@@ -91,7 +94,8 @@ pub fn run(root: &Path) -> anyhow::Result<()> {
 
 struct Row {
     program: String,
-    page: bool,
+    /// What watched: "page" (a browser), "client" (frames taken and dropped), "none".
+    watcher: String,
     ok: bool,
     fps: Option<f64>,
     steps: f64,
@@ -104,14 +108,14 @@ struct Row {
 
 fn print_table(rows: &[Row]) {
     println!(
-        "\n| pick | page open | held | page fps | servo steps | step median ms | loop Hz | frames unused | of them while a step ran long |"
+        "\n| pick | watching | held | frames/s to it | servo steps | step median ms | loop Hz | frames unused | of them while a step ran long |"
     );
     println!("|---|---|---|---|---|---|---|---|---|");
     for r in rows {
         println!(
             "| {} | {} | {} | {} | {:.0} | {:.2} | {:.1} | {:.0} | {:.0} |",
             r.program,
-            if r.page { "yes" } else { "no" },
+            r.watcher,
             if r.ok { "yes" } else { "NO" },
             r.fps.map_or("-".into(), |f| format!("{f:.1}")),
             r.steps,
@@ -121,28 +125,39 @@ fn print_table(rows: &[Row]) {
             r.skipped_slow
         );
     }
-    let median = |page: bool| {
+    // The median over the picks of each pick's median step.
+    let median = |w: &str| {
         let mut v: Vec<f64> = rows
             .iter()
-            .filter(|r| r.page == page && r.median_ms.is_finite())
+            .filter(|r| r.watcher == w && r.median_ms.is_finite())
             .map(|r| r.median_ms)
             .collect();
         v.sort_by(f64::total_cmp);
-        v.get(v.len() / 2).copied().unwrap_or(f64::NAN)
+        match v.len() {
+            0 => f64::NAN,
+            n if n % 2 == 1 => v[n / 2],
+            n => (v[n / 2 - 1] + v[n / 2]) / 2.0,
+        }
     };
-    let dropped = |page: bool| {
+    let dropped = |w: &str| {
         rows.iter()
-            .filter(|r| r.page == page)
+            .filter(|r| r.watcher == w)
             .map(|r| r.skipped_slow)
             .sum::<f64>()
     };
-    let (with, without) = (median(true), median(false));
-    println!(
-        "**servo step median with the page {with:.2} ms, without {without:.2} ms: {:.3}x** (goal <= {GOAL:.2}x); ticks dropped while a step ran long: {:.0} with the page, {:.0} without",
-        with / without,
-        dropped(true),
-        dropped(false)
-    );
+    let none = median("none");
+    for (w, what) in [
+        ("client", "a client taking the frames (the server's own cost)"),
+        ("page", "a browser on this machine"),
+    ] {
+        println!(
+            "**{what}: servo step median {:.2} ms against {none:.2} ms with nothing watching, {:.3}x** (goal <= {GOAL:.2}x); ticks dropped while a step ran long: {:.0} (nothing watching: {:.0})",
+            median(w),
+            median(w) / none,
+            dropped(w),
+            dropped("none")
+        );
+    }
 }
 
 /// `cellhost serve` on a free port, once it says it serves; its URL.
