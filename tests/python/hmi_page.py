@@ -195,7 +195,7 @@ def wizard():
         wait(d, "the pick's start", lambda: "pick-" in text(d, "#running"), timeout=30)
         wait(d, "the servo's answers on the live view", lambda: re.match(r"servo \d+ step", text(d, "#answer")),
              timeout=120)
-        time.sleep(1.0)
+        time.sleep(0.1)  # the next frame, with the answer drawn on it (a servo can be this short)
         d.save_screenshot(f"{ARGS.shots}/hmi-servo.png")
         wait(d, "the pick's end", lambda: text(d, "#running") == "idle" and text(d, "#outcome") != "",
              timeout=180)

@@ -32,14 +32,18 @@ impl Runs {
 
     /// Starts `program` unless one runs. The page hears of it as the run goes (live events).
     pub fn start(&self, hub: &Arc<Hub>, program: PathBuf) -> Result<(), String> {
-        let mut c = self.current.lock().unwrap_or_else(|e| e.into_inner());
         // A run the page just saw end sent its last event a moment before its thread ends.
+        // Waited for without the lock: Stop takes it, and Stop never waits.
         let wait = std::time::Instant::now();
-        while c.as_ref().is_some_and(|r| !r.thread.is_finished())
-            && wait.elapsed() < Duration::from_millis(500)
-        {
+        let mut c = loop {
+            let c = self.current.lock().unwrap_or_else(|e| e.into_inner());
+            let busy = c.as_ref().is_some_and(|r| !r.thread.is_finished());
+            if !busy || wait.elapsed() > Duration::from_millis(500) {
+                break c;
+            }
+            drop(c);
             std::thread::sleep(Duration::from_millis(5));
-        }
+        };
         if let Some(r) = c.as_ref().filter(|r| !r.thread.is_finished()) {
             return Err(format!("{} is running; stop it first", r.program));
         }
