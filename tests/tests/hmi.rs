@@ -15,6 +15,30 @@ const REST: f64 = 0.01;
 /// time the machine's load, not the page's.
 static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
 
+/// Runs tests/python/hmi_page.py against `serve` with `args` (screenshots into
+/// target/hmi-screenshots/) and asserts it ends with `ok`; its stdout.
+fn page_script(serve: &Serve, args: &[&str], ok: &str) -> String {
+    let shots = root().join("target/hmi-screenshots");
+    std::fs::create_dir_all(&shots).unwrap();
+    let out = Command::new(root().join(".venv/bin/python"))
+        .arg(root().join("tests/python/hmi_page.py"))
+        .args(["--url", &serve.url])
+        .args(args)
+        .arg("--shots")
+        .arg(&shots)
+        .output()
+        .expect("the venv's python (cargo xtask setup)");
+    let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
+    println!("{stdout}");
+    assert!(
+        out.status.success() && stdout.contains(ok),
+        "the page's script failed:\n{stdout}\n{}\n--- cellhost serve:\n{}",
+        String::from_utf8_lossy(&out.stderr),
+        serve.log()
+    );
+    stdout
+}
+
 fn now_s() -> f64 {
     SystemTime::now()
         .duration_since(UNIX_EPOCH)
@@ -34,9 +58,8 @@ fn the_page_shows_the_cell_runs_a_program_and_stops_it_and_a_second_page_only_wa
     ws.program("bad", "  - {call: pick, with: {object: red_cube, lift_m: 50}}\n");
     let serve = Serve::start(&sim, &ws.path().join("programs"), ws.path());
 
-    // The cell's states as they arrive: the wall clock the page's script uses, the cell's
-    // time, the joint speed.
-    let states: Arc<Mutex<Vec<(f64, f64, f64)>>> = Default::default();
+    // The cell's states as they arrive: the wall clock the page's script uses, the joint speed.
+    let states: Arc<Mutex<Vec<(f64, f64)>>> = Default::default();
     let done = Arc::new(AtomicBool::new(false));
     let watcher = {
         let (states, done, c) = (states.clone(), done.clone(), sim.client());
@@ -46,34 +69,15 @@ fn the_page_shows_the_cell_runs_a_program_and_stops_it_and_a_second_page_only_wa
                 if let Ok(s) = c.state_after(last, Duration::from_millis(500)) {
                     last = s.stamp_ns;
                     let speed = s.dq.iter().map(|v| v * v).sum::<f64>().sqrt();
-                    states
-                        .lock()
-                        .unwrap()
-                        .push((now_s(), s.stamp_ns as f64 * 1e-9, speed));
+                    states.lock().unwrap().push((now_s(), speed));
                 }
             }
         })
     };
 
-    let shots = root().join("target/hmi-screenshots");
-    std::fs::create_dir_all(&shots).unwrap();
-    let out = Command::new(root().join(".venv/bin/python"))
-        .arg(root().join("tests/python/hmi_page.py"))
-        .args(["--url", &serve.url])
-        .arg("--shots")
-        .arg(&shots)
-        .output()
-        .expect("the venv's python (cargo xtask setup)");
+    let stdout = page_script(&serve, &[], "page ok");
     done.store(true, Ordering::SeqCst);
     watcher.join().unwrap();
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    println!("{stdout}");
-    assert!(
-        out.status.success() && stdout.contains("page ok"),
-        "the page's script failed:\n{stdout}\n{}\n--- cellhost serve:\n{}",
-        String::from_utf8_lossy(&out.stderr),
-        serve.log()
-    );
 
     // Stop: the arm at rest within 200 ms of the click, by the cell's own state.
     let clicked: f64 = stdout
@@ -84,8 +88,7 @@ fn the_page_shows_the_cell_runs_a_program_and_stops_it_and_a_second_page_only_wa
     // When the states arrived: an upper bound of when the arm stopped (a realtime simulator
     // on a busy machine falls behind the wall clock and publishes in bursts, so its own time
     // cannot be mapped onto the page's clock).
-    let states = states.lock().unwrap();
-    let taken: Vec<(f64, f64)> = states.iter().map(|(wall, _, v)| (*wall, *v)).collect();
+    let taken = states.lock().unwrap();
     let moving_before = taken
         .iter()
         .rev()
@@ -138,24 +141,10 @@ fn a_block_is_taught_trained_and_picked_from_the_page_alone() {
     let z = (cube.top_z / 2.0 - 0.005).max(0.006);
     ws.program("idle", "  - {call: move_to, with: {pose: home}}\n");
     let serve = Serve::start(&sim, &ws.path().join("programs"), ws.path());
-    let shots = root().join("target/hmi-screenshots");
-    std::fs::create_dir_all(&shots).unwrap();
-    let out = Command::new(root().join(".venv/bin/python"))
-        .arg(root().join("tests/python/hmi_page.py"))
-        .args(["--url", &serve.url, "--object", "red_cube", "--grasp"])
-        .args([x * 1e3, y * 1e3, z * 1e3, yaw].map(|v| format!("{v:.2}")))
-        .arg("--shots")
-        .arg(&shots)
-        .output()
-        .expect("the venv's python (cargo xtask setup)");
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    println!("{stdout}");
-    assert!(
-        out.status.success() && stdout.contains("wizard ok"),
-        "the page's script failed:\n{stdout}\n{}\n--- cellhost serve:\n{}",
-        String::from_utf8_lossy(&out.stderr),
-        serve.log()
-    );
+    let grasp = [x * 1e3, y * 1e3, z * 1e3, yaw].map(|v| format!("{v:.2}"));
+    let mut args = vec!["--object", "red_cube", "--grasp"];
+    args.extend(grasp.iter().map(String::as_str));
+    page_script(&serve, &args, "wizard ok");
     assert!(
         ws.path().join("demos/red_cube").is_dir(),
         "no demonstration was written"

@@ -26,27 +26,31 @@ pub fn start_sim(root: &Path, clock: &str) -> anyhow::Result<(Killed, String)> {
 pub fn start_sim_at(exe: &Path, clock: &str, cell: Option<&Path>) -> anyhow::Result<(Killed, String)> {
     let port = std::net::TcpListener::bind("127.0.0.1:0")?.local_addr()?.port();
     let endpoint = format!("tcp/127.0.0.1:{port}");
-    let mut child = Command::new(exe)
-        .args(["--clock", clock, "--listen", &endpoint])
-        .args(
-            cell.iter()
-                .flat_map(|c| [std::ffi::OsStr::new("--cell"), c.as_os_str()]),
-        )
-        .stdout(Stdio::piped())
-        .spawn()
-        .context("starting panda-sim")?;
+    let mut cmd = Command::new(exe);
+    cmd.args(["--clock", clock, "--listen", &endpoint]).args(
+        cell.iter()
+            .flat_map(|c| [std::ffi::OsStr::new("--cell"), c.as_os_str()]),
+    );
+    let sim = start_until(&mut cmd, "panda-sim: ready").context("starting panda-sim")?;
+    Ok((sim, endpoint))
+}
+
+/// Starts `cmd` and waits for its stdout line starting with `ready` (the rest of its stdout is
+/// read and dropped, so that it never blocks on a full pipe).
+pub fn start_until(cmd: &mut Command, ready: &str) -> anyhow::Result<Killed> {
+    let mut child = cmd.stdout(Stdio::piped()).spawn()?;
     let stdout = child.stdout.take().expect("piped");
-    let sim = Killed(child);
+    let started = Killed(child);
     let mut lines = BufReader::new(stdout).lines();
     loop {
         match lines.next() {
-            Some(Ok(line)) if line.starts_with("panda-sim: ready") => break,
+            Some(Ok(line)) if line.starts_with(ready) => break,
             Some(Ok(_)) => {}
-            _ => anyhow::bail!("panda-sim exited before it was ready"),
+            _ => anyhow::bail!("it exited before it said `{ready}`"),
         }
     }
     std::thread::spawn(move || lines.for_each(drop));
-    Ok((sim, endpoint))
+    Ok(started)
 }
 
 /// Teaches every block of the simulated cell once (lockstep, default layout) into the test

@@ -221,29 +221,38 @@ const LIVE_MAP_EVERY: Duration = Duration::from_millis(500);
 fn live_map(
     ctx: &Ctx,
     last: &mut Option<Instant>,
-    (hot, pf): (&mut HotPlugin, &plugin_runtime::Frame),
+    (hot, pf, half_turned): (&mut HotPlugin, &plugin_runtime::Frame, bool),
     summary: &Summary,
     step_ms: f64,
     frame_ms: f64,
 ) {
     let Some(l) = ctx.report.live() else { return };
     let due = last.is_none_or(|t| t.elapsed() >= LIVE_MAP_EVERY);
-    if !l.watched() || !due || step_ms > frame_ms / 4.0 {
+    if !l.watched() || !due || half_turned || step_ms > frame_ms / 4.0 {
         return;
     }
     *last = Some(Instant::now());
     if let Ok(m) = hot.plugin().activation(pf) {
-        l.send(crate::live::Event::Map {
-            servo: summary.servo,
-            step: summary.steps,
-            view: "live".into(),
-            stamp_ns: pf.stamp_ns,
-            width: m.width,
-            height: m.height,
-            stride: m.stride,
-            offset: m.offset,
-            values: m.values,
-        });
+        l.send(map_event((summary.servo, summary.steps, "live"), pf.stamp_ns, m));
+    }
+}
+
+/// A heatmap for the operator's page: of servo phase `servo`'s step `step`, view `view`.
+fn map_event(
+    (servo, step, view): (usize, usize, &str),
+    stamp_ns: u64,
+    m: plugin_runtime::Heatmap,
+) -> crate::live::Event {
+    crate::live::Event::Map {
+        servo,
+        step,
+        view: view.into(),
+        stamp_ns,
+        width: m.width,
+        height: m.height,
+        stride: m.stride,
+        offset: m.offset,
+        values: m.values,
     }
 }
 
@@ -591,7 +600,7 @@ fn run_loop(
         live_map(
             ctx,
             &mut map_at,
-            (&mut *hot, &pf),
+            (&mut *hot, &pf, half_turned),
             summary,
             step_ms[step_ms.len() - 1],
             frame_ms,
@@ -667,17 +676,11 @@ fn overlays(ctx: &Ctx, hot: &mut HotPlugin, phases: Vec<Phase>, servo: &str, ser
                     r.map(m.width, m.height, &m.values);
                 }
                 if let Some(l) = ctx.report.live() {
-                    l.send(crate::live::Event::Map {
-                        servo: servo_number,
-                        step,
-                        view: name.to_string(),
-                        stamp_ns: frame.meta.stamp_ns,
-                        width: m.width,
-                        height: m.height,
-                        stride: m.stride,
-                        offset: m.offset,
-                        values: m.values.clone(),
-                    });
+                    l.send(map_event(
+                        (servo_number, step, name),
+                        frame.meta.stamp_ns,
+                        m.clone(),
+                    ));
                 }
                 m
             }

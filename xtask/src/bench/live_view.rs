@@ -9,11 +9,10 @@
 //! while a step ran past the next one is a control tick dropped).
 
 use super::first_pick::{servo_summary, write_program};
-use crate::cell::{Killed, start_sim_at};
+use crate::cell::{Killed, start_sim_at, start_until};
 use crate::util::{output, sh};
 use anyhow::Context;
 use serde_json::Value;
-use std::io::{BufRead, BufReader};
 use std::path::Path;
 use std::process::{Command, Stdio};
 
@@ -163,27 +162,17 @@ fn print_table(rows: &[Row]) {
 /// `cellhost serve` on a free port, once it says it serves; its URL.
 fn serve(cellhost: &Path, endpoint: &str, ws: &Path) -> anyhow::Result<(Killed, String)> {
     let port = std::net::TcpListener::bind("127.0.0.1:0")?.local_addr()?.port();
-    let mut child = Command::new(cellhost)
-        .arg("serve")
-        .args(["--connect", endpoint, "--listen", &format!("127.0.0.1:{port}")])
-        .arg("--programs")
-        .arg(ws.join("programs"))
-        .arg("--workspace")
-        .arg(ws)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::null())
-        .spawn()
-        .context("starting cellhost serve")?;
-    let stdout = child.stdout.take().expect("piped");
-    let serve = Killed(child);
-    let mut lines = BufReader::new(stdout).lines();
-    loop {
-        match lines.next() {
-            Some(Ok(l)) if l.starts_with("serving") => break,
-            Some(Ok(_)) => {}
-            _ => anyhow::bail!("cellhost serve exited before it served"),
-        }
-    }
-    std::thread::spawn(move || lines.for_each(drop));
+    let serve = start_until(
+        Command::new(cellhost)
+            .arg("serve")
+            .args(["--connect", endpoint, "--listen", &format!("127.0.0.1:{port}")])
+            .arg("--programs")
+            .arg(ws.join("programs"))
+            .arg("--workspace")
+            .arg(ws)
+            .stderr(Stdio::null()),
+        "serving",
+    )
+    .context("starting cellhost serve")?;
     Ok((serve, format!("http://127.0.0.1:{port}/")))
 }
