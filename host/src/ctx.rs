@@ -5,7 +5,7 @@ use crate::report::Report;
 use cell_client::Cell;
 use cell_config::CellConfig;
 use cell_protocol::Twist;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 use std::time::Duration;
@@ -32,6 +32,22 @@ pub struct RunOptions {
     /// A program that compiles plugins into the cache when it is cold (`cellhost
     /// compile-plugin`; plugin_runtime::Runtime::compile_elsewhere); None: in this process.
     pub compiler: Option<(PathBuf, Vec<std::ffi::OsString>)>,
+}
+
+/// The plugin runtime of a workspace: compiled code from the plugin folder's cache (what
+/// `cellhost plugin install` wrote, shared by every workspace), else the workspace's own; a
+/// cold component compiled by `compiler` where given.
+pub fn plugin_runtime(
+    workspace: &Path,
+    plugins_dir: &Path,
+    compiler: Option<(PathBuf, Vec<std::ffi::OsString>)>,
+) -> anyhow::Result<plugin_runtime::Runtime> {
+    let mut runtime = plugin_runtime::Runtime::new(Some(workspace.join("cache").join("plugins")))?
+        .with_shared_cache(plugin_folder::Folder::new(plugins_dir).compiled_dir());
+    if let Some((program, args)) = compiler {
+        runtime = runtime.compile_elsewhere(program, args);
+    }
+    Ok(runtime)
 }
 
 pub struct Ctx {
@@ -80,8 +96,11 @@ impl Ctx {
     /// The plugin runtime, made on first use (compiled components are cached in the workspace).
     pub fn runtime(&mut self) -> anyhow::Result<Arc<plugin_runtime::Runtime>> {
         if self.runtime.is_none() {
-            let cache = self.workspace.join("cache").join("plugins");
-            let mut runtime = plugin_runtime::Runtime::new(Some(cache))?;
+            let mut runtime = plugin_runtime(
+                &self.workspace,
+                &self.options.plugins_dir,
+                self.options.compiler.clone(),
+            )?;
             let report = self.report.clone();
             runtime = runtime.log_to(Arc::new(move |plugin, level, message| {
                 report.log(format!(
@@ -89,9 +108,6 @@ impl Ctx {
                     plugin_runtime::level_name(level)
                 ))
             }));
-            if let Some((program, args)) = self.options.compiler.clone() {
-                runtime = runtime.compile_elsewhere(program, args);
-            }
             self.runtime = Some(Arc::new(runtime));
         }
         Ok(self.runtime.clone().expect("made above"))

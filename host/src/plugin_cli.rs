@@ -83,8 +83,10 @@ pub fn needs(n: Needs) -> &'static str {
     }
 }
 
-/// The manifest, checked, once the component is known to implement its world.
-fn checked(manifest: &Path, wasm: &Path) -> anyhow::Result<plugin_folder::Manifest> {
+/// The manifest, checked, once the component is known to implement its world. `compiled`:
+/// where to keep the compiled component (install: the folder's, so that no workspace's first
+/// pick compiles it).
+fn checked(manifest: &Path, wasm: &Path, compiled: Option<&Path>) -> anyhow::Result<plugin_folder::Manifest> {
     let m = plugin_folder::Manifest::read(manifest)?;
     anyhow::ensure!(
         wasm.is_file(),
@@ -92,11 +94,15 @@ fn checked(manifest: &Path, wasm: &Path) -> anyhow::Result<plugin_folder::Manife
         wasm.display()
     );
     eprintln!(
-        "checking that {} implements {} (compiling it: seconds, up to half a minute on 2 cores)",
+        "checking that {} implements {} (compiling it for this host, once for every workspace: seconds, up to half a minute on 2 cores)",
         wasm.display(),
         m.world
     );
-    let loaded = plugin_runtime::Runtime::new(None)?
+    let mut runtime = plugin_runtime::Runtime::new(None)?;
+    if let Some(dir) = compiled {
+        runtime = runtime.with_shared_cache(dir.to_path_buf());
+    }
+    let loaded = runtime
         .load(wasm)
         .with_context(|| format!("{} {} cannot run here", m.name, m.version))?;
     anyhow::ensure!(
@@ -108,6 +114,20 @@ fn checked(manifest: &Path, wasm: &Path) -> anyhow::Result<plugin_folder::Manife
         loaded.world
     );
     Ok(m)
+}
+
+/// Drops the compiled code of versions no longer installed.
+fn prune(folder: &Folder) -> anyhow::Result<()> {
+    let runtime = plugin_runtime::Runtime::new(None)?;
+    let keep: Vec<String> = folder
+        .list()
+        .into_iter()
+        .flatten()
+        .filter_map(|i| std::fs::read(i.wasm()).ok())
+        .map(|bytes| runtime.key(&bytes))
+        .collect();
+    plugin_runtime::prune_compiled(&folder.compiled_dir(), &keep);
+    Ok(())
 }
 
 /// Runs the command; `default` is the host build's plugin folder.
@@ -127,7 +147,8 @@ pub fn run(command: PluginCommand, default: &Path) -> anyhow::Result<()> {
             println!("  cellhost plugin install plugin.yaml --wasm {wasm}");
         }
         PluginCommand::Check { manifest, wasm } => {
-            let m = checked(&manifest, &wasm).with_context(|| "it would not be installed".to_string())?;
+            let m =
+                checked(&manifest, &wasm, None).with_context(|| "it would not be installed".to_string())?;
             println!(
                 "{} {}: ok ({}; needs {})",
                 m.name,
@@ -138,8 +159,10 @@ pub fn run(command: PluginCommand, default: &Path) -> anyhow::Result<()> {
         }
         PluginCommand::Install { manifest, wasm, at } => {
             let folder = at.folder(default)?;
-            checked(&manifest, &wasm).with_context(|| "it is not installed".to_string())?;
+            let compiled = folder.compiled_dir();
+            checked(&manifest, &wasm, Some(&compiled)).with_context(|| "it is not installed".to_string())?;
             let done = folder.install(&manifest, &wasm)?;
+            prune(&folder)?;
             let i = &done.installed;
             match done.replaced {
                 Some(old) => println!(
@@ -180,6 +203,7 @@ pub fn run(command: PluginCommand, default: &Path) -> anyhow::Result<()> {
         PluginCommand::Remove { name, at } => {
             let folder = at.folder(default)?;
             let version = folder.remove(&name)?;
+            prune(&folder)?;
             println!(
                 "{name} {} removed from {}",
                 version.as_deref().unwrap_or("(unreadable manifest)"),

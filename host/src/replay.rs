@@ -211,8 +211,8 @@ fn load(a: &ReplayArgs, s: &Session, loader: &mut Loader) -> anyhow::Result<(Plu
         None => what,
     };
     if loader.runtime.is_none() {
-        let cache = s.workspace.join("cache").join("plugins");
-        loader.runtime = Some(Arc::new(Runtime::new(cache.is_dir().then_some(cache))?));
+        let runtime = crate::ctx::plugin_runtime(&s.workspace, &a.plugins_dir, None)?;
+        loader.runtime = Some(Arc::new(runtime));
     }
     let runtime = loader.runtime.clone().expect("made above");
     if !loader.loaded.contains_key(&wasm) {

@@ -30,9 +30,12 @@ pub const SHIPPED: [&str; 2] = ["vision-grasp", "template-match"];
 /// plugin folder out (host/plugin-folder): `<name>/plugin.yaml` beside `<name>/<name>.wasm`,
 /// each replaced by a rename so that a running servo never reads half a file. A plain copy:
 /// xtask builds before cellhost does, and the suite checks these manifests and components.
+/// A component replaced takes the folder's compiled code with it (`.compiled`, keyed by the
+/// components' bytes: the first run compiles the new one there, once for every workspace).
 fn install_shipped(root: &Path) -> anyhow::Result<()> {
     let folder = root.join("target/plugins");
     println!("setup: installing the shipped plugins in {}", folder.display());
+    let mut replaced = false;
     for name in SHIPPED {
         let dir = folder.join(name);
         fs::create_dir_all(&dir)?;
@@ -57,7 +60,11 @@ fn install_shipped(root: &Path) -> anyhow::Result<()> {
             let part = dir.join(".installing");
             fs::copy(&from, &part).with_context(|| format!("{}: cannot install", from.display()))?;
             fs::rename(&part, &to)?;
+            replaced = true;
         }
+    }
+    if replaced {
+        let _ = fs::remove_dir_all(folder.join(".compiled"));
     }
     Ok(())
 }

@@ -4,7 +4,12 @@
 //! ```text
 //! <plugins>/vision-grasp/plugin.yaml
 //! <plugins>/vision-grasp/vision-grasp.wasm
+//! <plugins>/.compiled/<key>.cwasm
 //! ```
+//!
+//! `.compiled` holds the components compiled for this host (the plugin runtime's cache,
+//! shared by every workspace): install compiles there, so that no operator's first pick
+//! waits for the compiler.
 //!
 //! A new version replaces the component by a rename, never by writing into it: a servo
 //! step running that plugin watches the file and takes the new one over between two ticks,
@@ -51,6 +56,11 @@ pub struct Install {
 impl Folder {
     pub fn new(dir: impl Into<PathBuf>) -> Self {
         Self { dir: dir.into() }
+    }
+
+    /// Where the installed plugins' compiled code is kept (no plugin: it has no manifest).
+    pub fn compiled_dir(&self) -> PathBuf {
+        self.dir.join(".compiled")
     }
 
     /// The names of what is installed, sorted (a folder without a manifest is no plugin).

@@ -43,6 +43,36 @@ pub fn compile(engine: &Engine, dir: &Path, key: &str, bytes: &[u8]) -> anyhow::
     Ok(component)
 }
 
+/// Whether compiled code can be kept in `dir` (made if missing): a folder installed read-only
+/// for the operator's account is left to the workspace's cache.
+pub fn writable(dir: &Path) -> bool {
+    let probe = dir.join(format!(".probe-{}", std::process::id()));
+    let ok = std::fs::create_dir_all(dir).is_ok() && std::fs::write(&probe, b"").is_ok();
+    let _ = std::fs::remove_file(&probe);
+    ok
+}
+
+/// Removes the compiled code in `dir` whose key is not in `keep` (what an upgrade or a
+/// removal left behind); the names of what it removed.
+pub fn prune(dir: &Path, keep: &[String]) -> Vec<String> {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return vec![];
+    };
+    let mut gone = vec![];
+    for e in entries.flatten() {
+        let path = e.path();
+        let stale = path.extension().is_some_and(|x| x == "cwasm")
+            && path
+                .file_stem()
+                .and_then(|s| s.to_str())
+                .is_some_and(|k| !keep.iter().any(|kept| kept == k));
+        if stale && std::fs::remove_file(&path).is_ok() {
+            gone.push(e.file_name().to_string_lossy().into_owned());
+        }
+    }
+    gone
+}
+
 fn write_atomic(dir: &Path, path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     std::fs::create_dir_all(dir)?;
     let tmp = path.with_extension(format!("tmp-{}", std::process::id()));

@@ -19,6 +19,7 @@ mod state;
 mod swap;
 pub mod v0_2;
 
+pub use cache::prune as prune_compiled;
 pub use error::PluginError;
 pub use log::{LogSink, level_name};
 pub use plugin::Plugin;

@@ -46,6 +46,9 @@ pub struct Runtime {
     linker: Linker<State>,
     linker_v0_2: Linker<State>,
     cache_dir: Option<PathBuf>,
+    /// The plugin folder's compiled code (`with_shared_cache`): looked in first, and written
+    /// in preference to `cache_dir` where it can be.
+    shared_dir: Option<PathBuf>,
     /// A program that compiles into the disk cache (`compile_elsewhere`).
     compiler: Option<(PathBuf, Vec<OsString>)>,
     /// The newest component of each path, by its key: a servo starts its plugin every pick,
@@ -111,11 +114,27 @@ impl Runtime {
             linker,
             linker_v0_2,
             cache_dir,
+            shared_dir: None,
             compiler: None,
             memo: Mutex::default(),
             log: None,
             stop,
         })
+    }
+
+    /// A cache shared by every workspace of the controller (the plugin folder's, which
+    /// `cellhost plugin install` fills): read before `cache_dir`, and where a cold component
+    /// is compiled to when the folder can be written, so that one compile serves every
+    /// workspace (a new workspace's first pick would otherwise wait for the compiler: 18 s for
+    /// vision-grasp on two cores). Where it cannot be written, `cache_dir` is used as before.
+    pub fn with_shared_cache(mut self, dir: PathBuf) -> Self {
+        self.shared_dir = Some(dir);
+        self
+    }
+
+    /// The name of `bytes`'s compiled code in a cache (what `cache::read` looks for).
+    pub fn key(&self, bytes: &[u8]) -> String {
+        cache::key(&self.engine, bytes)
     }
 
     /// Where the `log` lines of the plugins this runtime instantiates go (besides tracing).
@@ -190,11 +209,20 @@ impl Runtime {
         if let Some(c) = known {
             return Ok((c, true));
         }
-        let (component, from_cache) = match &self.cache_dir {
-            None => (Component::from_binary(&self.engine, bytes)?, false),
-            Some(dir) => match cache::read(&self.engine, dir, &key) {
-                Some(c) => (c, true),
-                None => match self.compiled_elsewhere(path, dir, &key) {
+        let dirs = [&self.shared_dir, &self.cache_dir];
+        let cached = dirs
+            .iter()
+            .filter_map(|d| d.as_deref())
+            .find_map(|d| cache::read(&self.engine, d, &key));
+        let (component, from_cache) = match cached {
+            Some(c) => (c, true),
+            None => match dirs
+                .iter()
+                .filter_map(|d| d.as_deref())
+                .find(|d| cache::writable(d))
+            {
+                None => (Component::from_binary(&self.engine, bytes)?, false),
+                Some(dir) => match self.compiled_elsewhere(path, dir, &key) {
                     Some(c) => (c, false),
                     None => (cache::compile(&self.engine, dir, &key, bytes)?, false),
                 },

@@ -114,8 +114,9 @@ pub fn serve(args: ServeArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// Compiles the installed plugins into the workspace's cache while the operator teaches and
-/// trains: the wizard's first pick would otherwise wait for the compiler (17 s on two cores).
+/// Compiles the installed plugins that no install compiled (the folder's cache or the
+/// workspace's) while the operator teaches and trains: the wizard's first pick would
+/// otherwise wait for the compiler (18 s on two cores).
 fn warm_plugins(hub: &Hub) {
     let folder = hub
         .args
@@ -123,21 +124,17 @@ fn warm_plugins(hub: &Hub) {
         .clone()
         .or_else(|| hub.config.plugins.dir.clone())
         .unwrap_or_else(|| hub.args.options.plugins_dir.clone());
-    let wasm: Vec<PathBuf> = plugin_folder::Folder::new(folder)
+    let wasm: Vec<PathBuf> = plugin_folder::Folder::new(&folder)
         .list()
         .into_iter()
         .flatten()
         .map(|i| i.wasm())
         .collect();
-    let cache = hub.workspace.join("cache").join("plugins");
-    let compiler = hub.args.options.compiler.clone();
+    let (workspace, compiler) = (hub.workspace.clone(), hub.args.options.compiler.clone());
     std::thread::spawn(move || {
-        let Ok(mut runtime) = plugin_runtime::Runtime::new(Some(cache)) else {
+        let Ok(runtime) = crate::ctx::plugin_runtime(&workspace, &folder, compiler) else {
             return;
         };
-        if let Some((program, args)) = compiler {
-            runtime = runtime.compile_elsewhere(program, args);
-        }
         for w in wasm {
             // A plugin that does not load says so when a program uses it.
             let _ = runtime.load(&w);

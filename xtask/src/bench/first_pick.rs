@@ -56,7 +56,8 @@ pub fn run(root: &Path) -> anyhow::Result<()> {
     for layout in LAYOUTS {
         // The table as it was taught (the last pick left the cube in the gripper).
         sh(Command::new(bin("cellctl")).args(["--connect", &endpoint, "reset"]))?;
-        // As on a new workspace: the plugin is compiled during the run, beside the teaching.
+        // As on a new workspace: nothing compiled in it (the plugin folder's compiled code,
+        // which `cellhost plugin install` or the first run on the controller wrote, serves it).
         let _ = std::fs::remove_dir_all(ws.join("cache/plugins"));
         let program = write_program(
             &ws,
