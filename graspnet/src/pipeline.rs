@@ -195,7 +195,10 @@ fn train_checked(
             stop,
             observe,
         )?;
-        let verdict = crate::verify::verify(&outcome.model.flat(), target, others, &outcome.symmetry);
+        let verdict = match &outcome.checked {
+            Some(passed) => passed.clone(),
+            None => crate::verify::verify(&outcome.model.flat(), target, others, &outcome.symmetry),
+        };
         let attempt = Attempt {
             seed,
             passed: verdict.passed(),

@@ -88,6 +88,10 @@ pub struct Outcome {
     pub wall_s: f64,
     /// Reptile only: whether the meta-learned weights came from the cache.
     pub meta_cached: Option<bool>,
+    /// The check after training, passed, where training made it on every other
+    /// demonstration's frame as the pipeline's check would (crate::pipeline does not repeat
+    /// it: a third of a second).
+    pub checked: Option<crate::verify::Verdict>,
 }
 
 /// Meta-training progress, then training progress.
@@ -205,7 +209,9 @@ pub fn run(
     let trained = train(device, model, &sampler, &validation, &opts, stop, &mut |p| {
         observe(JobProgress::Train(p))
     })?;
+    let every_other = sampler.elsewhere().count() == others.len();
     Ok(Outcome {
+        checked: trained.passed.filter(|_| every_other),
         validation_accuracy: trained.curve.last().map_or(f64::NAN, |c| c.accuracy),
         model: trained.model,
         curve: trained.curve,

@@ -90,6 +90,9 @@ pub struct Trained {
     pub curve: Vec<CurvePoint>,
     pub mined: Vec<Mining>,
     pub final_loss: f32,
+    /// The check's verdict on this model where training checked it and it passed (on the
+    /// frames it learns from, unnamed: a pass names none).
+    pub passed: Option<crate::verify::Verdict>,
 }
 
 /// The learning rate while polishing, against the recipe's.
@@ -197,11 +200,11 @@ fn mine(
     }
 }
 
-/// Whether the model passes the check after training (crate::verify) on the frames it learns
-/// from (the single recipe: its own only).
-fn passes(model: &GraspNet, sampler: &Sampler) -> bool {
+/// The check after training (crate::verify) on the frames the model learns from (the single
+/// recipe: its own only).
+fn check(model: &GraspNet, sampler: &Sampler) -> crate::verify::Verdict {
     let others: Vec<(&str, &crate::frame::Frame)> = sampler.elsewhere().map(|(f, _)| ("", f)).collect();
-    crate::verify::verify_frames(&model.flat(), ("", sampler.target()), &others, sampler.symmetry()).passed()
+    crate::verify::verify_frames(&model.flat(), ("", sampler.target()), &others, sampler.symmetry())
 }
 
 /// Trains `model` on `sampler`'s training stream, validating on `validation` (the multi scheme,
@@ -233,6 +236,7 @@ pub fn train(
     let mut end = opts.iterations;
     let mut polished = 0;
     let mut kept = Vec::new();
+    let mut passed = None;
     while first < end {
         let last = match opts.mine_every {
             Some(every) if first > 0 => {
@@ -301,12 +305,16 @@ pub fn train(
             && first == end
             && opts.iterations > every
             && polished < opts.polish_rounds
-            && !passes(&model, sampler)
         {
-            // The model as it would be written still answers where it must not: its
-            // mistakes are mined at the next phase's start, and it trains on them.
-            end += every;
-            polished += 1;
+            let verdict = check(&model, sampler);
+            if verdict.passed() {
+                passed = Some(verdict);
+            } else {
+                // The model as it would be written still answers where it must not: its
+                // mistakes are mined at the next phase's start, and it trains on them.
+                end += every;
+                polished += 1;
+            }
         }
     }
     // The caller's sampler is left as it came.
@@ -318,5 +326,6 @@ pub fn train(
         curve,
         mined,
         final_loss,
+        passed,
     })
 }

@@ -24,6 +24,14 @@ fn a_short_run_reaches_095_test_accuracy_and_random_weights_do_not() {
         outcome.validation_accuracy, outcome.wall_s
     );
     assert!(test >= 0.95, "test accuracy {test}");
+    // The check training made at its end is the pipeline's (which takes it rather than
+    // checking again): the same verdict as a fresh check of the model on the named frames.
+    let fresh = graspnet::verify::verify(&outcome.model.flat(), &target, &others, &outcome.symmetry);
+    println!("check kept from training: {}", outcome.checked.is_some());
+    match &outcome.checked {
+        Some(kept) => assert_eq!(kept, &fresh),
+        None => assert!(!fresh.passed(), "it passes, but training kept no verdict"),
+    }
 
     device.seed(99);
     let random = GraspNet::new(&device);

@@ -16,10 +16,10 @@ use serde::Serialize;
 use std::time::{Duration, Instant};
 
 /// Proportional gains, 1/s: the share of the remaining error closed per second.
-const GAIN: f64 = 1.5;
-const YAW_GAIN: f64 = 1.5;
+const GAIN: f64 = 2.5;
+const YAW_GAIN: f64 = 2.5;
 const MAX_SPEED: f64 = 0.05;
-const MAX_YAW_RATE: f64 = 0.4;
+const MAX_YAW_RATE: f64 = 0.8;
 /// The plugin must say aligned on this many frames in a row.
 const ALIGNED_FRAMES: usize = 3;
 /// Before the descent, the peak must have stayed on one spot of the table over this many

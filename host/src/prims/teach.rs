@@ -79,7 +79,15 @@ pub fn record_demo(ctx: &mut Ctx, args: &Args) -> anyhow::Result<Option<Value>> 
     let object = args.str("object");
     let grasp = args.pose("grasp_pose");
     let closed = ctx.cell.gripper(GripperAction::Close, None, None, T)?;
-    ctx.cell.gripper(GripperAction::Open, None, None, T)?;
+    let grasp_width = closed.holding.then_some(closed.width);
+    // Only as wide as the pick opens (half the travel of a full opening): the pick's own
+    // opening then has nothing left to do, and neither waits for the other.
+    ctx.cell.gripper(
+        GripperAction::Open,
+        None,
+        Some(open_width(grasp_width, ctx.config.gripper.max_width)),
+        T,
+    )?;
     let [x, y, _] = grasp.xyz();
     let hover = Pose::top_down(
         [x, y, ctx.config.table.height + ctx.config.hover_height],
@@ -110,7 +118,7 @@ pub fn record_demo(ctx: &mut Ctx, args: &Args) -> anyhow::Result<Option<Value>> 
         },
         grasp_pose: grasp.0,
         hover_pose: frame.meta.ee_pose.0,
-        grasp_width: closed.holding.then_some(closed.width),
+        grasp_width,
         object_truth: object_truth(ctx, object),
     };
     let dir = ctx.demo_dir(object);
@@ -158,12 +166,7 @@ fn load_demo_at(ctx: &Ctx, object: &str) -> anyhow::Result<Option<Value>> {
         (
             "open_width",
             // A demonstration from before widths were recorded: fully open, as then.
-            Value::Num(
-                demo.record
-                    .grasp_width
-                    .map_or(f64::INFINITY, |w| w + PRE_GRASP_MARGIN_M)
-                    .min(ctx.config.gripper.max_width),
-            ),
+            Value::Num(open_width(demo.record.grasp_width, ctx.config.gripper.max_width)),
         ),
     ])))
 }
@@ -172,3 +175,11 @@ fn load_demo_at(ctx: &Ctx, object: &str) -> anyhow::Result<Option<Value>> {
 /// for the servo's few millimetres and degrees. Fully open (80 mm), a finger reached 17 mm
 /// past a 47 mm block on each side and came down on a block beside it.
 const PRE_GRASP_MARGIN_M: f64 = 0.02;
+
+/// How wide the fingers open before a pick of a block taught `grasp_width` wide (None: a
+/// demonstration from before widths were recorded, or nothing between the fingers: fully).
+fn open_width(grasp_width: Option<f64>, max_width: f64) -> f64 {
+    grasp_width
+        .map_or(f64::INFINITY, |w| w + PRE_GRASP_MARGIN_M)
+        .min(max_width)
+}

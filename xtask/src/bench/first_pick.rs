@@ -52,6 +52,9 @@ pub fn run(root: &Path) -> anyhow::Result<()> {
         &format!("  - {{call: train, with: {{object: {OBJECT}}}}}\n"),
     )?;
     sh(&mut cellhost(&warm))?;
+    // This machine's speed as the runs see it: the same training step before and after them
+    // (machines of this kind have run it 1.8x slower from one hour to the next).
+    let before = step_ms(&bin("graspnet"))?;
     let mut rows = Vec::new();
     for layout in LAYOUTS {
         // The table as it was taught (the last pick left the cube in the gripper).
@@ -87,17 +90,22 @@ pub fn run(root: &Path) -> anyhow::Result<()> {
             servo_loop(&report)?;
         }
     }
+    let after = step_ms(&bin("graspnet"))?;
     println!(
         "\nteach-to-first-pick, realtime cell, {OBJECT} (the train skill's defaults), layouts of the report split:"
     );
-    println!("| layout | train s | servo s | confirm to fingers closed, s | the red cube held |");
-    println!("|---|---|---|---|---|");
+    println!(
+        "| layout | train s | servo s | the rest, s | confirm to fingers closed, s | the red cube held |"
+    );
+    println!("|---|---|---|---|---|---|");
     for (layout, train, servo, wait, held) in &rows {
         println!(
-            "| {layout} | {train:.1} | {servo:.1} | {wait:.1} | {} |",
+            "| {layout} | {train:.1} | {servo:.1} | {:.1} | {wait:.1} | {} |",
+            wait - train,
             if *held { "yes" } else { "NO" }
         );
     }
+    println!("training step (graspnet bench, 64 crops): {before:.1} ms before the runs, {after:.1} ms after");
     let mut waits: Vec<f64> = rows.iter().map(|r| r.3).filter(|w| w.is_finite()).collect();
     waits.sort_by(f64::total_cmp);
     let median = waits.get(waits.len() / 2).copied().unwrap_or(f64::NAN);
@@ -168,6 +176,14 @@ pub(super) fn servo_summary(report: &Path) -> anyhow::Result<Value> {
         })
         .with_context(|| format!("no servo summary in {}", report.display()))?;
     Ok(serde_json::from_str(&std::fs::read_to_string(&file)?)?)
+}
+
+/// The median of 64 training steps of 64 crops (`graspnet bench`), ms.
+fn step_ms(graspnet: &Path) -> anyhow::Result<f64> {
+    let out = output(Command::new(graspnet).args(["bench", "--steps", "64", "--warmup", "8"]))?;
+    let v: Value = serde_json::from_str(out.trim().lines().last().unwrap_or(""))
+        .context("graspnet bench printed no JSON")?;
+    v["median_ms"].as_f64().context("no median_ms")
 }
 
 /// (step, start, duration) of every primitive of a run.
