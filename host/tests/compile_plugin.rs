@@ -22,13 +22,19 @@ fn compile(cache: &std::path::Path, wasm: &std::path::Path) -> std::process::Out
         .unwrap()
 }
 
-#[test]
-fn a_child_compiles_into_the_cache_and_the_host_loads_it_without_compiling() {
+/// The template-match component `cargo xtask setup` builds.
+fn template_match() -> PathBuf {
     let wasm = PathBuf::from(concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/../target/wasm32-wasip2/release/template_match.wasm"
     ));
     assert!(wasm.exists(), "{}: run `cargo xtask setup`", wasm.display());
+    wasm
+}
+
+#[test]
+fn a_child_compiles_into_the_cache_and_the_host_loads_it_without_compiling() {
+    let wasm = template_match();
     let cache = scratch("compile-cache");
     let out = compile(&cache, &wasm);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
@@ -88,11 +94,7 @@ fn install(plugins: &std::path::Path, wasm: &std::path::Path) -> std::process::O
 /// and a removal none.
 #[test]
 fn install_compiles_once_for_every_workspace() {
-    let wasm = PathBuf::from(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../target/wasm32-wasip2/release/template_match.wasm"
-    ));
-    assert!(wasm.exists(), "{}: run `cargo xtask setup`", wasm.display());
+    let wasm = template_match();
     let d = scratch("install-compiles");
     let plugins = d.join("plugins");
     let out = install(&plugins, &wasm);
@@ -140,10 +142,7 @@ fn install_compiles_once_for_every_workspace() {
 /// its own compile, as before: nothing fails.
 #[test]
 fn a_folder_that_cannot_be_written_leaves_the_compile_to_the_workspace() {
-    let wasm = PathBuf::from(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../target/wasm32-wasip2/release/template_match.wasm"
-    ));
+    let wasm = template_match();
     let d = scratch("install-readonly");
     let plugins = d.join("plugins");
     std::fs::create_dir_all(&plugins).unwrap();
