@@ -29,6 +29,7 @@ pub mod reptile;
 pub mod sampler;
 pub mod scene;
 pub mod seen;
+pub mod segment;
 pub mod sheet;
 pub mod step;
 pub mod symmetry;

@@ -17,53 +17,36 @@
 
 use crate::frame::{Frame, crop_into};
 use crate::model::{CROP, CROP_CENTRE};
-use crate::symmetry::{object_mask, table_chroma};
+use crate::segment::Segment;
 
 pub struct Relight {
-    /// The object's segment, `CROP` x `CROP` around the frame centre at angle 0.
-    mask: Vec<bool>,
+    object: Segment,
     /// Per mask row, the first and last column on the object.
     rows: Vec<Option<(usize, usize)>>,
-    centre: (f32, f32),
 }
 
 impl Relight {
     /// None where no object is segmented at the frame centre (nothing to keep still).
     pub fn new(frame: &Frame) -> Option<Self> {
-        let centre = frame.centre();
-        let mask = object_mask(frame, table_chroma(frame), centre.0, centre.1, 0.0);
-        if !mask.iter().any(|&m| m) {
-            return None;
-        }
-        let rows = (0..CROP)
-            .map(|y| {
-                let row = &mask[y * CROP..(y + 1) * CROP];
-                Some((row.iter().position(|&m| m)?, row.iter().rposition(|&m| m)?))
-            })
+        let object = Segment::new(frame)?;
+        let rows = object
+            .mask()
+            .chunks(CROP)
+            .map(|row| Some((row.iter().position(|&m| m)?, row.iter().rposition(|&m| m)?)))
             .collect();
-        Some(Self { mask, rows, centre })
-    }
-
-    /// Mask coordinates of frame point `(u, v)`.
-    fn cell(&self, u: f32, v: f32) -> Option<(usize, usize)> {
-        let x = (u - self.centre.0 + CROP_CENTRE).round();
-        let y = (v - self.centre.1 + CROP_CENTRE).round();
-        let inside = (0.0..CROP as f32).contains(&x) && (0.0..CROP as f32).contains(&y);
-        inside.then_some((x as usize, y as usize))
-    }
-
-    fn on_object(&self, u: f32, v: f32) -> bool {
-        self.cell(u, v).is_some_and(|(x, y)| self.mask[y * CROP + x])
+        Some(Self { object, rows })
     }
 
     /// Where to read frame point `(u, v)` of the scene with the light turned `light_deg`.
     fn source(&self, u: f32, v: f32, (s, c): (f32, f32)) -> (f32, f32) {
-        if self.on_object(u, v) {
+        if self.object.contains(u, v) {
             return (u, v);
         }
-        let (du, dv) = (u - self.centre.0, v - self.centre.1);
-        let (tu, tv) = (self.centre.0 + c * du + s * dv, self.centre.1 - s * du + c * dv);
-        let Some((x, y)) = self.cell(tu, tv).filter(|&(x, y)| self.mask[y * CROP + x]) else {
+        let centre = self.object.centre();
+        let (du, dv) = (u - centre.0, v - centre.1);
+        let (tu, tv) = (centre.0 + c * du + s * dv, centre.1 - s * du + c * dv);
+        let on_object = |&(x, y): &(usize, usize)| self.object.mask()[y * CROP + x];
+        let Some((x, y)) = self.object.cell(tu, tv).filter(on_object) else {
             return (tu, tv);
         };
         let Some((first, last)) = self.rows[y] else {
@@ -114,37 +97,10 @@ impl Relight {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::segment::fixture::{at, block_with_shadow};
 
-    /// Grey table, a red bar at the centre, a dark shadow strip to its right.
     fn scene() -> Frame {
-        let (w, h) = (200, 160);
-        let mut data = vec![0.5; 3 * w * h];
-        let (cu, cv) = ((w as f32 - 1.0) / 2.0, (h as f32 - 1.0) / 2.0);
-        for y in 0..h {
-            for x in 0..w {
-                let (du, dv) = (x as f32 - cu, y as f32 - cv);
-                let k = y * w + x;
-                if du.abs() < 15.0 && dv.abs() < 8.0 {
-                    data[k] = 0.9;
-                    data[w * h + k] = 0.1;
-                    data[2 * w * h + k] = 0.1;
-                } else if (15.0..30.0).contains(&du) && dv.abs() < 8.0 {
-                    for ch in 0..3 {
-                        data[ch * w * h + k] = 0.2;
-                    }
-                }
-            }
-        }
-        Frame {
-            width: w,
-            height: h,
-            data,
-        }
-    }
-
-    fn at(out: &[f32], ch: usize, x: f32, y: f32) -> f32 {
-        let (x, y) = ((x + CROP_CENTRE) as usize, (y + CROP_CENTRE) as usize);
-        out[ch * CROP * CROP + y * CROP + x]
+        block_with_shadow(8.0)
     }
 
     #[test]
