@@ -459,9 +459,19 @@ impl<'a> Sampler<'a> {
 
     /// `count` samples of a stream from `first` on: inputs `[count, 3, CROP, CROP]` and labels.
     pub fn batch(&self, stream: Stream, first: u64, count: usize) -> (Vec<f32>, Vec<f32>) {
+        let mut inputs = Vec::new();
+        let labels = self.batch_into(stream, first, count, &mut inputs);
+        (inputs, labels)
+    }
+
+    /// The same into `inputs`, resized to fit: a training loop hands its last batch back, so
+    /// that no batch is a fresh 12 MB the kernel must zero page by page (a tenth of a
+    /// training's time went there).
+    pub fn batch_into(&self, stream: Stream, first: u64, count: usize, inputs: &mut Vec<f32>) -> Vec<f32> {
         let size = 3 * CROP * CROP;
-        let mut inputs = vec![0.0; count * size];
-        let labels: Vec<f32> = inputs
+        // Every element is written by its sample's render.
+        inputs.resize(count * size, 0.0);
+        inputs
             .par_chunks_mut(size)
             .enumerate()
             .map(|(i, out)| {
@@ -469,7 +479,6 @@ impl<'a> Sampler<'a> {
                 self.render(&spec, out);
                 spec.label()
             })
-            .collect();
-        (inputs, labels)
+            .collect()
     }
 }

@@ -251,10 +251,14 @@ pub fn train(
         model = std::thread::scope(|scope| {
             let mut model = model;
             let (tx, rx) = std::sync::mpsc::sync_channel(2);
+            // Used batches go back to the sample thread to be drawn into again.
+            let (give_back, used) = std::sync::mpsc::channel::<Vec<f32>>();
             scope.spawn(move || {
                 for it in first..last {
-                    let batch = sampler.batch(Stream::Train, (it * opts.batch) as u64, opts.batch);
-                    if tx.send(batch).is_err() {
+                    let mut inputs = used.try_recv().unwrap_or_default();
+                    let first = (it * opts.batch) as u64;
+                    let labels = sampler.batch_into(Stream::Train, first, opts.batch, &mut inputs);
+                    if tx.send((inputs, labels)).is_err() {
                         return;
                     }
                 }
@@ -265,6 +269,8 @@ pub fn train(
                 }
                 let (inputs, labels) = rx.recv().expect("the sample thread runs as long as training");
                 let (value, grads) = crate::step::gradients(&model, &inputs, bce(&labels));
+                // The sample thread may have finished its last batch and gone.
+                let _ = give_back.send(inputs);
                 if !value.is_finite() {
                     return Err(TrainError::Diverged {
                         iteration: it,
