@@ -134,6 +134,30 @@ impl Frame {
         }
     }
 
+    /// Samples the frame at each point `(us[k], vs[k])` into `out[channel][k]`, as a crop
+    /// does (bilinear, mirrored outside), [`bilinear::BLOCK`] points at a time.
+    pub fn sample_points(&self, us: &[f32], vs: &[f32], out: [&mut [f32]; 3]) {
+        let [r, g, b] = out;
+        let kernel = bilinear::best();
+        let whole = us.len() / BLOCK * BLOCK;
+        for at in (0..whole).step_by(BLOCK) {
+            let block = at..at + BLOCK;
+            let u: &[f32; BLOCK] = us[block.clone()].try_into().expect("a block");
+            let v: &[f32; BLOCK] = vs[block.clone()].try_into().expect("a block");
+            kernel(
+                self,
+                u,
+                v,
+                [&mut r[block.clone()], &mut g[block.clone()], &mut b[block]],
+            );
+        }
+        let mut pixel = [0f32; 3];
+        for k in whole..us.len() {
+            self.bilinear(us[k], vs[k], &mut pixel);
+            (r[k], g[k], b[k]) = (pixel[0], pixel[1], pixel[2]);
+        }
+    }
+
     /// Where point `(x, y)` of `self.turned(angle_deg)` lies in this frame.
     pub fn point_of_turned(&self, angle_deg: f32, (x, y): (f32, f32)) -> (f32, f32) {
         let (s, c) = angle_deg.to_radians().sin_cos();

@@ -23,6 +23,7 @@ pub mod hard;
 pub mod likeness;
 pub mod model;
 pub mod outline;
+pub mod parallax;
 pub mod recipe;
 pub mod relight;
 pub mod reptile;

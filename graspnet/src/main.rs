@@ -158,6 +158,9 @@ enum Command {
         /// With the light turned in some (as `train --relight`).
         #[arg(long)]
         relight: bool,
+        /// Also seen from off to one side (as `train --parallax`).
+        #[arg(long)]
+        parallax: bool,
         #[arg(long)]
         out: PathBuf,
     },
@@ -182,6 +185,10 @@ enum Command {
         /// Also train on samples with the light turned about the object (docs/graspnet.md).
         #[arg(long)]
         relight: bool,
+        /// Also train on samples seen from off to one side, not only from straight above as
+        /// the paper does (docs/graspnet.md).
+        #[arg(long)]
+        parallax: bool,
         /// Train without mining hard negatives on the target's frame, as the paper does
         /// (docs/graspnet.md).
         #[arg(long)]
@@ -510,6 +517,7 @@ fn main() -> anyhow::Result<()> {
             seed,
             count,
             relight,
+            parallax,
             out,
         } => {
             let (target, others) = split(load_all(&demos)?, &object, &demos)?;
@@ -521,7 +529,13 @@ fn main() -> anyhow::Result<()> {
             let frames = others.iter().map(|d| &d.frame).collect();
             let sampler = graspnet::sampler::Sampler::new(&target.frame, frames, symmetry, scheme, seed);
             // As training draws them (graspnet::recipe).
-            let sampler = if relight { sampler.with_relight() } else { sampler }.with_table_elsewhere();
+            let sampler = if relight { sampler.with_relight() } else { sampler };
+            let sampler = if parallax {
+                sampler.with_parallax()
+            } else {
+                sampler
+            };
+            let sampler = sampler.with_table_elsewhere();
             graspnet::sheet::samples(&sampler, count)
                 .save(&out)
                 .with_context(|| format!("writing {}", out.display()))?;
@@ -535,6 +549,7 @@ fn main() -> anyhow::Result<()> {
             iterations,
             no_symmetry,
             relight,
+            parallax,
             no_hard_negatives,
             own_frame_only,
             out,
@@ -548,6 +563,7 @@ fn main() -> anyhow::Result<()> {
             job.iterations = iterations;
             job.symmetry_aware = !no_symmetry;
             job.relight = relight;
+            job.parallax = parallax;
             job.hard_negatives = !no_hard_negatives;
             job.table_elsewhere = !own_frame_only;
             job.cache_dir = Some(out.join("cache"));

@@ -48,6 +48,10 @@ pub struct Job {
     /// Training samples near the target drawn with the light turned too (crate::relight;
     /// beyond the paper; off by default). Reptile's meta-training never draws them.
     pub relight: bool,
+    /// Training samples seen from off to one side too (crate::parallax; beyond the paper; off
+    /// by default: the check after training refused a model it trained, docs/graspnet.md).
+    /// Reptile's meta-training never draws them.
+    pub parallax: bool,
     /// Negatives from the other demonstrations' frames too, away from the target's colour:
     /// far ones, and hard ones mined there; and training on while the model fails the check
     /// after training (crate::sampler, crate::train; beyond the paper; on by default).
@@ -69,6 +73,7 @@ impl Job {
             iterations: None,
             symmetry_aware: true,
             relight: false,
+            parallax: false,
             hard_negatives: true,
             table_elsewhere: true,
             meta: ReptileOptions::paper(),
@@ -168,6 +173,11 @@ pub fn run(
     );
     let sampler = if job.relight {
         sampler.with_relight()
+    } else {
+        sampler
+    };
+    let sampler = if job.parallax {
+        sampler.with_parallax()
     } else {
         sampler
     };

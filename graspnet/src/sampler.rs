@@ -36,12 +36,21 @@
 //!   within +-`LIGHT_TURN` degrees (crate::relight: the cell's light does not turn with the
 //!   block, so its shadow should not be part of the target). Validation and test keep the
 //!   paper's scheme.
+//! - with `with_parallax` (beyond the paper; an option of training): `PARALLAX_SHARE` of
+//!   the training samples, of every frame and every kind, drawn as a camera off to one side
+//!   sees the frame (crate::parallax: the top face where it was, the base and the table
+//!   shifted towards the view's centre, the walls between them showing): a view up to
+//!   `VIEW_REACH` px from the object, its top standing out `LEAN` of that from its base, the
+//!   walls at `WALL_SHADE` of the top's brightness. The demonstration is taken from straight
+//!   above the object, a pick's first view is not, and every first answer the models got
+//!   wrong on the development scenes had the block 96 px or more off the view's centre.
 //!
 //! Each sample is drawn from its own ChaCha8 stream keyed by (seed, stream, index), so the
 //! same seed gives the same samples in any order and on any number of threads.
 
 use crate::frame::{Frame, brightness_contrast, crop_into};
 use crate::model::{CROP, PIXEL_MEAN, PIXEL_STD};
+use crate::parallax::Parallax;
 use crate::relight::Relight;
 use crate::seen::Seen;
 use crate::symmetry::Symmetry;
@@ -51,8 +60,9 @@ use rayon::prelude::*;
 use std::sync::{Arc, RwLock};
 
 /// Bumped whenever what a sample is changes (2: shifted positives; 3: shifted and turned other
-/// objects; 4: turned far negatives off the centre too), so that weights cached
-/// from other samples (Reptile's meta-weights) are not reused.
+/// objects; 4: turned far negatives off the centre too), so that weights cached from other
+/// samples (Reptile's meta-weights) are not reused. Not for views from off to one side:
+/// meta-training never draws them, and the samples it draws are the same as before.
 pub const LABELS_VERSION: u32 = 4;
 pub const POSITIVE_ROTATION: f32 = 5.0;
 /// The paper's positives: turned within +-3 degrees, not shifted.
@@ -79,6 +89,15 @@ const OTHER_SHARE: f32 = 0.4;
 /// how far it turns: the rotation search's +-50 degrees and a little more.
 pub const RELIT_SHARE: f32 = 0.5;
 pub const LIGHT_TURN: f32 = 60.0;
+/// The share of training samples seen from off to one side (`with_parallax`); how far off the
+/// object the view's centre lies (px: a pick's first view has it up to 8 cm, about 140 px,
+/// away); how far the top stands out of the base for each px the view is off (H / h: objects
+/// 12-47 mm tall under a camera 0.395 m above the table, the wrist camera at the hover
+/// height); how bright the walls are against the top (a light from above).
+pub const PARALLAX_SHARE: f32 = 0.5;
+pub const VIEW_REACH: f32 = 140.0;
+pub const LEAN: (f32, f32) = (0.03, 0.12);
+pub const WALL_SHADE: (f32, f32) = (0.2, 0.6);
 /// The share of the target's training negatives drawn near mined hard negatives, once there
 /// are any, and how far around them (px on each axis, and degrees).
 pub const HARD_SHARE: f32 = 0.3;
@@ -131,6 +150,10 @@ pub struct Spec {
     pub angle: f32,
     /// How far the light is turned about the target (degrees; 0 as demonstrated).
     pub light: f32,
+    /// Seen from off to one side: how far the base lies from the top face (px, frame axes;
+    /// zero: from straight above), and the walls' brightness against the top.
+    pub lean: (f32, f32),
+    pub shade: f32,
     pub brightness: f32,
     pub contrast: f32,
 }
@@ -146,6 +169,9 @@ pub struct Sampler<'a> {
     others: Vec<&'a Frame>,
     symmetry: Symmetry,
     relight: Option<Relight>,
+    /// Per frame (the target, then the others), its object standing up (`with_parallax`;
+    /// empty: every sample seen from straight above).
+    parallax: Vec<Option<Parallax>>,
     scheme: Scheme,
     seed: u64,
     /// Cumulative draw weights of `others` (look-alikes more often; crate::likeness).
@@ -186,6 +212,7 @@ impl<'a> Sampler<'a> {
             .collect();
         Self {
             relight: None,
+            parallax: Vec::new(),
             target,
             others,
             symmetry,
@@ -259,6 +286,16 @@ impl<'a> Sampler<'a> {
         self
     }
 
+    /// Training samples seen from off to one side too (crate::parallax), of every frame with an
+    /// object at its centre.
+    pub fn with_parallax(mut self) -> Self {
+        let frames: Vec<&Frame> = std::iter::once(self.target)
+            .chain(self.others.iter().copied())
+            .collect();
+        self.parallax = frames.par_iter().map(|f| Parallax::new(f)).collect();
+        self
+    }
+
     pub fn symmetry(&self) -> &Symmetry {
         &self.symmetry
     }
@@ -286,6 +323,18 @@ impl<'a> Sampler<'a> {
             true => uniform(&mut rng, (-LIGHT_TURN, LIGHT_TURN)),
             false => 0.0,
         };
+        // Likewise; not with the light turned too (one change to the frame at a time).
+        let leaning = stream == Stream::Train && !self.parallax.is_empty() && light == 0.0;
+        let (lean, shade) = match leaning && rng.random::<f32>() < PARALLAX_SHARE {
+            true => {
+                let off = VIEW_REACH * rng.random::<f32>().sqrt();
+                let towards = uniform(&mut rng, (0.0, std::f32::consts::TAU));
+                let k = off * uniform(&mut rng, LEAN);
+                let shade = uniform(&mut rng, WALL_SHADE);
+                ((-k * towards.cos(), -k * towards.sin()), shade)
+            }
+            false => ((0.0, 0.0), 1.0),
+        };
         let centre = self.target.centre();
         let spec = |kind, source, centre, angle| Spec {
             kind,
@@ -298,6 +347,8 @@ impl<'a> Sampler<'a> {
             } else {
                 light
             },
+            lean,
+            shade,
             brightness,
             contrast,
         };
@@ -443,8 +494,12 @@ impl<'a> Sampler<'a> {
         } else {
             self.others[spec.source - 1]
         };
-        match (&self.relight, spec.source) {
-            (Some(r), 0) => r.crop_into(frame, spec.centre, spec.angle, spec.light, out),
+        let parallax = self.parallax.get(spec.source).and_then(Option::as_ref);
+        match (&self.relight, spec.source, parallax) {
+            (Some(r), 0, _) if spec.light != 0.0 => {
+                r.crop_into(frame, spec.centre, spec.angle, spec.light, out)
+            }
+            (_, _, Some(p)) => p.crop_into(frame, spec.centre, spec.angle, spec.lean, spec.shade, out),
             _ => crop_into(frame, spec.centre.0, spec.centre.1, spec.angle, out),
         }
         brightness_contrast(out, spec.brightness, spec.contrast);

@@ -313,6 +313,79 @@ fn training_samples_near_the_target_turn_the_light_and_keep_the_block() {
 }
 
 #[test]
+fn training_samples_are_seen_from_off_to_one_side_and_keep_the_top_face() {
+    let (target, others) = common::split("blue_cylinder");
+    let frames = others.iter().map(|d| &d.frame).collect();
+    let plain = Sampler::new(&target.frame, frames, Symmetry::none(), Scheme::Multi, 5);
+    let from_above = |s: &Spec| s.lean == (0.0, 0.0);
+    assert!(
+        (0..2_000).all(|i| from_above(&plain.spec(Stream::Train, i))),
+        "off unless asked for"
+    );
+    let s = plain.with_parallax();
+    let train: Vec<Spec> = (0..20_000).map(|i| s.spec(Stream::Train, i)).collect();
+    // Every kind, of every frame, about as often.
+    for kind in [Kind::Positive, Kind::Far, Kind::NearMiss, Kind::Other] {
+        let of_kind: Vec<&Spec> = train.iter().filter(|s| s.kind == kind).collect();
+        let leaning = of_kind.iter().filter(|s| !from_above(s)).count() as f32 / of_kind.len() as f32;
+        assert!((leaning - PARALLAX_SHARE).abs() < 0.05, "{kind:?}: {leaning}");
+    }
+    let most = VIEW_REACH * LEAN.1;
+    for spec in train.iter().filter(|s| !from_above(s)) {
+        assert!(spec.lean.0.hypot(spec.lean.1) <= most, "{spec:?}");
+        assert!((WALL_SHADE.0..WALL_SHADE.1).contains(&spec.shade), "{spec:?}");
+    }
+    for stream in [Stream::Validation, Stream::Test] {
+        assert!(
+            (0..2_000).all(|i| from_above(&s.spec(stream, i))),
+            "{stream:?} keeps the paper's scheme"
+        );
+    }
+
+    // Seen with the base 12 px below the top (a view from below the block): the middle of
+    // the top face as it was, a band darker than both the top and the table just below it.
+    let spec = Spec {
+        kind: Kind::Positive,
+        source: 0,
+        centre: target.frame.centre(),
+        angle: 0.0,
+        light: 0.0,
+        lean: (0.0, 12.0),
+        shade: 0.4,
+        brightness: 1.0,
+        contrast: 1.0,
+    };
+    let crop = |lean| {
+        let mut out = vec![0.0; 3 * CROP * CROP];
+        s.render(&Spec { lean, ..spec }, &mut out);
+        out
+    };
+    let (above, leaning) = (crop((0.0, 0.0)), crop((0.0, 12.0)));
+    let at = |v: &[f32], x: usize, y: usize| [0, 1, 2].map(|c| v[c * CROP * CROP + y * CROP + x]);
+    let sum = |p: [f32; 3]| p.iter().sum::<f32>();
+    for (x, y) in [(62, 62), (55, 70), (70, 55)] {
+        assert_eq!(at(&above, x, y), at(&leaning, x, y), "the top face at ({x}, {y})");
+    }
+    // The cylinder's lowest point on the top face, straight down the middle column.
+    let column: Vec<f32> = (0..CROP).map(|y| sum(at(&above, 62, y))).collect();
+    let blue = |p: [f32; 3]| p[2] > p[0] + 0.2;
+    let edge = (62..CROP)
+        .take_while(|&y| blue(at(&above, 62, y)))
+        .last()
+        .unwrap();
+    let wall = sum(at(&leaning, 62, edge + 6));
+    assert!(
+        wall < 0.6 * sum(at(&above, 62, 62)),
+        "a dark wall under the top: {wall}"
+    );
+    assert!(
+        blue(at(&leaning, 62, edge + 6)),
+        "the wall is the object's colour"
+    );
+    assert!(wall < 0.6 * column[edge + 20], "darker than the table: {wall}");
+}
+
+#[test]
 fn the_contact_sheet_frames_positives_green_and_negatives_red() {
     let (target, _) = common::split("purple_l");
     let s = Sampler::new(&target.frame, vec![], Symmetry::none(), Scheme::Single, 0);
