@@ -3,6 +3,7 @@
 //! training iteration costs.
 
 use crate::demo::Demo;
+use crate::frame::Frame;
 use crate::model::{CROP, GraspNet};
 use crate::sampler::{Sampler, Scheme, Stream};
 use crate::symmetry::Symmetry;
@@ -45,28 +46,39 @@ pub fn training_steps(device: &Device, steps: usize, batch: usize, warmup: usize
 }
 
 /// What a training iteration costs besides its step, on a real demonstration: drawing a batch
-/// of crops (the multi scheme, on the sample thread) and one mining of hard negatives (three
+/// of crops (the multi scheme, on the sample thread) as training draws them, and seen from off
+/// to one side too (`train --parallax`, crate::parallax); one mining of hard negatives (three
 /// per 512 iterations). Median milliseconds.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct IterationParts {
     pub sample_ms: f64,
+    pub sample_parallax_ms: f64,
     pub mining_ms: f64,
 }
 
 pub fn iteration_parts(target: &Demo, others: &[Demo], batch: usize, device: &Device) -> IterationParts {
-    let frames = others.iter().map(|d| &d.frame).collect();
-    let sampler = Sampler::new(&target.frame, frames, Symmetry::none(), Scheme::Multi, 0);
+    let frames: Vec<&Frame> = others.iter().map(|d| &d.frame).collect();
+    let new = || Sampler::new(&target.frame, frames.clone(), Symmetry::none(), Scheme::Multi, 0);
+    let sampler = new().with_table_elsewhere();
     let mut draw = 0;
-    let sample_ms = median_ms(10, || {
-        draw += 1;
-        sampler.batch(Stream::Train, draw * batch as u64, batch);
-    });
+    let mut time = |sampler: &Sampler| {
+        median_ms(10, || {
+            draw += 1;
+            sampler.batch(Stream::Train, draw * batch as u64, batch);
+        })
+    };
+    let sample_ms = time(&sampler);
+    let sample_parallax_ms = time(&new().with_table_elsewhere().with_parallax());
     device.seed(0);
     let model = GraspNet::new(device);
     let mining_ms = median_ms(3, || {
         crate::hard::mine(&model, &sampler, device);
     });
-    IterationParts { sample_ms, mining_ms }
+    IterationParts {
+        sample_ms,
+        sample_parallax_ms,
+        mining_ms,
+    }
 }
 
 /// Median of `runs` timed runs after one untimed.

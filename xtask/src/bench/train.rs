@@ -48,6 +48,10 @@ pub fn run(root: &Path) -> anyhow::Result<()> {
         field(parts, "sample_ms")?
     );
     println!(
+        "    seen from off to one side too (--parallax)  {:>8.1} ms",
+        field(parts, "sample_parallax_ms")?
+    );
+    println!(
         "  one mining of hard negatives (3 in 512 its)   {:>8.1} ms",
         field(parts, "mining_ms")?
     );
