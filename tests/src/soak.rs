@@ -72,6 +72,9 @@ pub struct Growth {
     pub last: f64,
     pub early: f64,
     pub late: f64,
+    /// The median of every value after the warm-up (records from before it: 0).
+    #[serde(default)]
+    pub settled: f64,
     /// The straight line fitted to the values after the warm-up: its rise from the first to
     /// the last over their mean, and the low end of that rise's 95% interval. A climb lifts
     /// both; samples that only scatter (a process's memory sampled at one moment of each
@@ -129,17 +132,22 @@ impl Growth {
             last: *after.last().unwrap_or(&base),
             early: median(&after[..third]),
             late: median(&after[after.len() - third..]),
+            settled: median(after),
             rise,
             rise_low,
         })
     }
 
-    /// The largest value after the warm-up over the first third's median, less one: a
-    /// transient high against what the process settled at. (Against the one sample that ends
-    /// the warm-up, itself of the ±15% scatter, a host whose memory fell 21% over the picks
-    /// read as a 36% peak: 85.6 MB over a low sample of 62.9, the first third's median 82.0.)
+    /// The largest value after the warm-up over where the process settled, less one: a
+    /// transient high. Settled is the larger of the first third's median and the median of
+    /// every value after the warm-up, so that neither a few low samples early nor memory
+    /// falling over the picks reads as a peak. (Against the one sample that ends the warm-up,
+    /// itself of the ±15% scatter, a host whose memory fell 21% over the picks read as a 36%
+    /// peak: 85.6 MB over a low sample of 62.9. Against the first third's median alone, four
+    /// samples of a 24-pick soak, a flat run read 25.1%: two of the four were low.) A climb
+    /// is the fitted rise's to catch (`rise_low`).
     pub fn ratio(&self) -> f64 {
-        self.max / self.early - 1.0
+        self.max / self.early.max(self.settled) - 1.0
     }
 
     /// The last third's median over the first third's, less one: growth, not a high sample.
@@ -284,7 +292,8 @@ mod tests {
         assert!(noisy.ratio() > 0.08 && noisy.trend().abs() < 0.02, "{noisy:?}");
         let climb: Vec<f64> = (0..20).map(|i| 100.0 + 3.0 * i as f64).collect();
         let g = Growth::of(&climb, 5).unwrap();
-        assert!(g.trend() > 0.2 && g.ratio() > 0.25, "{g:?}");
+        // Its highest value is well over where it sat in the middle too.
+        assert!(g.trend() > 0.2 && g.ratio() > 0.15, "{g:?}");
         assert!(g.rise_low > 0.3, "{g:?}");
     }
 
@@ -297,6 +306,19 @@ mod tests {
         ];
         let g = Growth::of(&fell, 3).unwrap();
         assert!(g.ratio() < 0.1 && g.trend() < -0.15, "{g:?}");
+    }
+
+    /// A flat run whose first four samples after the warm-up held two low ones (the suite's
+    /// soak of 2026-12-24 read a 25.1% peak over their median, 90.7 MB; the samples here are
+    /// shaped after it): one high sample against where the process settled, not a peak.
+    #[test]
+    fn low_samples_early_make_no_peak_of_a_flat_run() {
+        let flat = [
+            95.0, 95.0, 86.0, 90.0, 91.4, 100.0, 113.4, 98.0, 104.0, 96.0, 101.0, 99.0, 97.0,
+        ];
+        let g = Growth::of(&flat, 1).unwrap();
+        assert!(g.max / g.early - 1.0 > 0.25, "{g:?}");
+        assert!(g.ratio() < 0.2, "{g:?}");
     }
 
     /// The short soak's samples of one run (host MB, picks 13-24): they scatter 62-90 MB, and
