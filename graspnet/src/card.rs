@@ -13,6 +13,9 @@ pub struct ModelCard {
     pub object: String,
     pub recipe: String,
     pub seed: u64,
+    /// Trained on views from off to one side too (crate::parallax; cards from before: none).
+    #[serde(default)]
+    pub parallax: bool,
     pub iterations: usize,
     pub batch: usize,
     pub wall_time_s: f64,
@@ -59,6 +62,9 @@ pub struct CheckRecord {
 #[serde(deny_unknown_fields)]
 pub struct Attempt {
     pub seed: u64,
+    /// Trained on views from off to one side too (crate::parallax; cards from before: none).
+    #[serde(default)]
+    pub parallax: bool,
     pub passed: bool,
     /// Map cells above the servo's floor where the target is not, and the worst one's score.
     pub mistakes: usize,

@@ -76,6 +76,24 @@ impl Check {
 /// user is likely to give, so that seed 0's second attempt is not seed 1's first.
 pub const RETRY_SEED_STRIDE: u64 = 1_000_000;
 
+/// What attempt `k` of `of` trains: seed `seed + k * RETRY_SEED_STRIDE`; where training draws
+/// views from off to one side, the last of several attempts is the job's own seed from
+/// straight above, so that those views never cost an operator a model the training from
+/// above would have given (the report run's orange cross, seed 1: refused after three
+/// trainings with them, where its first from above passed; docs/graspnet.md).
+pub fn attempt(job: &Job, k: usize, of: usize) -> Job {
+    if job.parallax && of > 1 && k == of - 1 {
+        return Job {
+            parallax: false,
+            ..job.clone()
+        };
+    }
+    Job {
+        seed: job.seed + k as u64 * RETRY_SEED_STRIDE,
+        ..job.clone()
+    }
+}
+
 pub struct Written {
     pub outcome: Outcome,
     pub card: ModelCard,
@@ -92,8 +110,8 @@ pub fn train_and_export(
     stop: &AtomicBool,
     observe: &mut dyn FnMut(JobProgress),
 ) -> anyhow::Result<Written> {
-    let (outcome, check, seed) = train_checked(job, target, others, output.check, device, stop, observe)?;
-    let job = &Job { seed, ..job.clone() };
+    let (outcome, check, job) = train_checked(job, target, others, output.check, device, stop, observe)?;
+    let job = &job;
     let test_accuracy = output
         .test_accuracy
         .then(|| test_accuracy(&outcome, target, others, job.seed, device, false));
@@ -145,6 +163,7 @@ pub fn train_and_export(
         object: target.name().to_string(),
         recipe: job.recipe.name().into(),
         seed: job.seed,
+        parallax: job.parallax,
         iterations: outcome.iterations,
         batch: TrainOptions::paper().batch,
         wall_time_s: outcome.wall_s,
@@ -165,8 +184,9 @@ pub fn train_and_export(
     Ok(Written { outcome, card })
 }
 
-/// Trains, checks, and trains again with the next seed while the check fails: the outcome to
-/// write, its check and its seed. Refuses, when told to, once every attempt has failed.
+/// Trains, checks, and trains again (`attempt`) while the check fails: the outcome to write,
+/// its check and the job that trained it. Refuses, when told to, once every attempt has
+/// failed.
 fn train_checked(
     job: &Job,
     target: &Demo,
@@ -175,32 +195,26 @@ fn train_checked(
     device: &Device,
     stop: &AtomicBool,
     observe: &mut dyn FnMut(JobProgress),
-) -> anyhow::Result<(Outcome, Option<CheckRecord>, u64)> {
+) -> anyhow::Result<(Outcome, Option<CheckRecord>, Job)> {
     if check.attempts == 0 {
         return Ok((
             recipe::run(job, target, others, device, stop, observe)?,
             None,
-            job.seed,
+            job.clone(),
         ));
     }
     let mut attempts: Vec<Attempt> = Vec::new();
-    let mut best: Option<(Outcome, u64)> = None;
+    let mut best: Option<(Outcome, Job, usize)> = None;
     for k in 0..check.attempts {
-        let seed = job.seed + k as u64 * RETRY_SEED_STRIDE;
-        let outcome = recipe::run(
-            &Job { seed, ..job.clone() },
-            target,
-            others,
-            device,
-            stop,
-            observe,
-        )?;
+        let tried = attempt(job, k, check.attempts);
+        let outcome = recipe::run(&tried, target, others, device, stop, observe)?;
         let verdict = match &outcome.checked {
             Some(passed) => passed.clone(),
             None => crate::verify::verify(&outcome.model.flat(), target, others, &outcome.symmetry),
         };
         let attempt = Attempt {
-            seed,
+            seed: tried.seed,
+            parallax: tried.parallax,
             passed: verdict.passed(),
             mistakes: verdict.mistakes,
             worst: verdict.worst_score(),
@@ -208,7 +222,8 @@ fn train_checked(
         };
         observe(JobProgress::Checked {
             attempt: k + 1,
-            seed,
+            seed: tried.seed,
+            parallax: tried.parallax,
             passed: attempt.passed,
             mistakes: attempt.mistakes,
             worst: attempt.worst,
@@ -221,24 +236,20 @@ fn train_checked(
         let passed = attempt.passed;
         attempts.push(attempt);
         if better {
-            best = Some((outcome, seed));
+            best = Some((outcome, tried, k));
         }
         if passed {
             break;
         }
     }
-    let (outcome, seed) = best.expect("at least one attempt");
+    let (outcome, tried, k) = best.expect("at least one attempt");
     let record = CheckRecord {
         passed: attempts.iter().any(|a| a.passed),
         attempts,
     };
     if !record.passed && check.refuse {
         let seeds: Vec<String> = record.attempts.iter().map(|a| a.seed.to_string()).collect();
-        let best = record
-            .attempts
-            .iter()
-            .find(|a| a.seed == seed)
-            .expect("the best is one of them");
+        let best = &record.attempts[k];
         anyhow::bail!(
             "{}: refused after {} trainings (seeds {}): none finds its target and nothing else on the cell's frames; the best {}. \
              Nothing was written, so no pick uses it. Teach the object again (a demonstration whose frame shows more of the table \
@@ -249,5 +260,33 @@ fn train_checked(
             best.summary
         );
     }
-    Ok((outcome, Some(record), seed))
+    Ok((outcome, Some(record), tried))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::recipe::Recipe;
+
+    #[test]
+    fn the_last_attempt_is_from_straight_above_with_the_jobs_own_seed() {
+        let job = Job::new(Recipe::Multi, 7);
+        assert!(job.parallax, "on by default");
+        let tried: Vec<(u64, bool)> = (0..3)
+            .map(|k| attempt(&job, k, 3))
+            .map(|j| (j.seed, j.parallax))
+            .collect();
+        assert_eq!(tried, [(7, true), (1_000_007, true), (7, false)]);
+        // One attempt only: it is the job as asked.
+        assert!(attempt(&job, 0, 1).parallax);
+        let above = Job {
+            parallax: false,
+            ..job.clone()
+        };
+        let tried: Vec<(u64, bool)> = (0..3)
+            .map(|k| attempt(&above, k, 3))
+            .map(|j| (j.seed, j.parallax))
+            .collect();
+        assert_eq!(tried, [(7, false), (1_000_007, false), (2_000_007, false)]);
+    }
 }

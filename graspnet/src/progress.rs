@@ -57,15 +57,21 @@ impl Bars {
             JobProgress::Checked {
                 attempt,
                 seed,
+                parallax,
                 passed,
                 mistakes,
                 worst,
-            } => self.train.println(match passed {
-                true => format!("   checked (attempt {attempt}, seed {seed}): finds its target and nothing else"),
-                false => format!(
-                    "   checked (attempt {attempt}, seed {seed}): FAILED, {mistakes} wrong cells, the worst {worst:.2}"
-                ),
-            }),
+            } => {
+                let views = if parallax { "" } else { ", from straight above" };
+                self.train.println(match passed {
+                    true => format!(
+                        "   checked (attempt {attempt}, seed {seed}{views}): finds its target and nothing else"
+                    ),
+                    false => format!(
+                        "   checked (attempt {attempt}, seed {seed}{views}): FAILED, {mistakes} wrong cells, the worst {worst:.2}"
+                    ),
+                })
+            }
         }
     }
 

@@ -48,9 +48,11 @@ pub struct Job {
     /// Training samples near the target drawn with the light turned too (crate::relight;
     /// beyond the paper; off by default). Reptile's meta-training never draws them.
     pub relight: bool,
-    /// Training samples seen from off to one side too (crate::parallax; beyond the paper; off
-    /// by default: the check after training refused a model it trained, docs/graspnet.md).
-    /// Reptile's meta-training never draws them.
+    /// Training samples seen from off to one side too (crate::parallax; beyond the paper; on
+    /// by default: every model of the report run that trained with them gave 18-20 of 20
+    /// first answers right, docs/graspnet.md). Where the check after training refuses every
+    /// other attempt, the last is trained from straight above (crate::pipeline). Reptile's
+    /// meta-training never draws them.
     pub parallax: bool,
     /// Negatives from the other demonstrations' frames too, away from the target's colour:
     /// far ones, and hard ones mined there; and training on while the model fails the check
@@ -73,7 +75,7 @@ impl Job {
             iterations: None,
             symmetry_aware: true,
             relight: false,
-            parallax: false,
+            parallax: true,
             hard_negatives: true,
             table_elsewhere: true,
             meta: ReptileOptions::paper(),
@@ -104,11 +106,13 @@ pub struct Outcome {
 pub enum JobProgress {
     Meta(reptile::MetaProgress),
     Train(Progress),
-    /// A trained model checked (crate::verify; crate::pipeline): which attempt, whether it
-    /// passed, how many wrong cells and the worst one's score.
+    /// A trained model checked (crate::verify; crate::pipeline): which attempt, its seed and
+    /// views, whether it passed, how many wrong cells and the worst one's score.
     Checked {
         attempt: usize,
         seed: u64,
+        /// Trained on views from off to one side too (crate::parallax).
+        parallax: bool,
         passed: bool,
         mistakes: usize,
         worst: f32,

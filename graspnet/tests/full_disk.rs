@@ -14,6 +14,7 @@ fn card(object: &str, seed: u64) -> ModelCard {
         object: object.into(),
         recipe: "multi".into(),
         seed,
+        parallax: true,
         iterations: 1000,
         batch: 64,
         wall_time_s: 1.0,

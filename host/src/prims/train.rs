@@ -84,8 +84,9 @@ pub fn train_model(ctx: &mut Ctx, args: &Args) -> anyhow::Result<Option<Value>> 
     bars.finish();
     let c = &written.card;
     for a in c.check.iter().flat_map(|c| &c.attempts) {
+        let views = if a.parallax { "" } else { ", from straight above" };
         ctx.report
-            .log(format!("  checked, seed {}: {}", a.seed, a.summary));
+            .log(format!("  checked, seed {}{views}: {}", a.seed, a.summary));
     }
     let (onnx, _) = graspnet::card::paths(&out, object);
     ctx.report.log(format!(
