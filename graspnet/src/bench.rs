@@ -46,9 +46,8 @@ pub fn training_steps(device: &Device, steps: usize, batch: usize, warmup: usize
 }
 
 /// What a training iteration costs besides its step, on a real demonstration: drawing a batch
-/// of crops (the multi scheme, on the sample thread) from straight above (`train
-/// --no-parallax`), and as training draws them by default, seen from off to one side too
-/// (crate::parallax); one mining of hard negatives (three
+/// of crops (the multi scheme, on the sample thread) as training draws them, and seen from off
+/// to one side too (`train --parallax`, crate::parallax); one mining of hard negatives (three
 /// per 512 iterations). Median milliseconds.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct IterationParts {

@@ -138,9 +138,6 @@ pub fn evaluate(
             .collect();
         let mut job = Job::new(recipe, seed);
         job.iterations = plan.iterations;
-        // The table beside the paper's was measured from straight above (docs/graspnet.md);
-        // its test samples are, either way.
-        job.parallax = false;
         job.meta = plan.meta.clone();
         job.cache_dir = Some(plan.out.join("cache"));
         let outcome = recipe::run(&job, target, &others, device, stop, &mut |p| {

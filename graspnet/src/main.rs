@@ -158,9 +158,9 @@ enum Command {
         /// With the light turned in some (as `train --relight`).
         #[arg(long)]
         relight: bool,
-        /// Only from straight above (as `train --no-parallax`).
+        /// Also seen from off to one side (as `train --parallax`).
         #[arg(long)]
-        no_parallax: bool,
+        parallax: bool,
         #[arg(long)]
         out: PathBuf,
     },
@@ -185,10 +185,10 @@ enum Command {
         /// Also train on samples with the light turned about the object (docs/graspnet.md).
         #[arg(long)]
         relight: bool,
-        /// Train on samples from straight above only, as the paper does, not also on views
-        /// from off to one side (docs/graspnet.md).
+        /// Also train on samples seen from off to one side, not only from straight above as
+        /// the paper does (docs/graspnet.md); the last attempt the check makes is from above.
         #[arg(long)]
-        no_parallax: bool,
+        parallax: bool,
         /// Train without mining hard negatives on the target's frame, as the paper does
         /// (docs/graspnet.md).
         #[arg(long)]
@@ -517,7 +517,7 @@ fn main() -> anyhow::Result<()> {
             seed,
             count,
             relight,
-            no_parallax,
+            parallax,
             out,
         } => {
             let (target, others) = split(load_all(&demos)?, &object, &demos)?;
@@ -530,7 +530,7 @@ fn main() -> anyhow::Result<()> {
             let sampler = graspnet::sampler::Sampler::new(&target.frame, frames, symmetry, scheme, seed);
             // As training draws them (graspnet::recipe).
             let sampler = if relight { sampler.with_relight() } else { sampler };
-            let sampler = if !no_parallax {
+            let sampler = if parallax {
                 sampler.with_parallax()
             } else {
                 sampler
@@ -549,7 +549,7 @@ fn main() -> anyhow::Result<()> {
             iterations,
             no_symmetry,
             relight,
-            no_parallax,
+            parallax,
             no_hard_negatives,
             own_frame_only,
             out,
@@ -563,7 +563,7 @@ fn main() -> anyhow::Result<()> {
             job.iterations = iterations;
             job.symmetry_aware = !no_symmetry;
             job.relight = relight;
-            job.parallax = !no_parallax;
+            job.parallax = parallax;
             job.hard_negatives = !no_hard_negatives;
             job.table_elsewhere = !own_frame_only;
             job.cache_dir = Some(out.join("cache"));

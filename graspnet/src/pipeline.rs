@@ -270,8 +270,10 @@ mod tests {
 
     #[test]
     fn the_last_attempt_is_from_straight_above_with_the_jobs_own_seed() {
-        let job = Job::new(Recipe::Multi, 7);
-        assert!(job.parallax, "on by default");
+        let job = Job {
+            parallax: true,
+            ..Job::new(Recipe::Multi, 7)
+        };
         let tried: Vec<(u64, bool)> = (0..3)
             .map(|k| attempt(&job, k, 3))
             .map(|j| (j.seed, j.parallax))
@@ -279,10 +281,8 @@ mod tests {
         assert_eq!(tried, [(7, true), (1_000_007, true), (7, false)]);
         // One attempt only: it is the job as asked.
         assert!(attempt(&job, 0, 1).parallax);
-        let above = Job {
-            parallax: false,
-            ..job.clone()
-        };
+        let above = Job::new(Recipe::Multi, 7);
+        assert!(!above.parallax, "off by default");
         let tried: Vec<(u64, bool)> = (0..3)
             .map(|k| attempt(&above, k, 3))
             .map(|j| (j.seed, j.parallax))

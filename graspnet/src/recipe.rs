@@ -48,11 +48,11 @@ pub struct Job {
     /// Training samples near the target drawn with the light turned too (crate::relight;
     /// beyond the paper; off by default). Reptile's meta-training never draws them.
     pub relight: bool,
-    /// Training samples seen from off to one side too (crate::parallax; beyond the paper; on
-    /// by default: every model of the report run that trained with them gave 18-20 of 20
-    /// first answers right, docs/graspnet.md). Where the check after training refuses every
-    /// other attempt, the last is trained from straight above (crate::pipeline). Reptile's
-    /// meta-training never draws them.
+    /// Training samples seen from off to one side too (crate::parallax; beyond the paper; off
+    /// by default: with them the purple L's model of the test fixtures answered a rendered
+    /// scene's 10-degree turn with 0, docs/graspnet.md). Where the check after training
+    /// refuses every other attempt, the last is trained from straight above
+    /// (crate::pipeline). Reptile's meta-training never draws them.
     pub parallax: bool,
     /// Negatives from the other demonstrations' frames too, away from the target's colour:
     /// far ones, and hard ones mined there; and training on while the model fails the check
@@ -75,7 +75,7 @@ impl Job {
             iterations: None,
             symmetry_aware: true,
             relight: false,
-            parallax: true,
+            parallax: false,
             hard_negatives: true,
             table_elsewhere: true,
             meta: ReptileOptions::paper(),

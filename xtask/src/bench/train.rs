@@ -44,11 +44,11 @@ pub fn run(root: &Path) -> anyhow::Result<()> {
     let parts = &burn_step["parts"];
     println!("\nthe rest of a training iteration ({TARGET}, multi scheme, medians):");
     println!(
-        "  64 crops drawn from above (--no-parallax)     {:>8.1} ms",
+        "  64 crops drawn (sample thread)                {:>8.1} ms",
         field(parts, "sample_ms")?
     );
     println!(
-        "    and from off to one side (the default)      {:>8.1} ms",
+        "    seen from off to one side too (--parallax)  {:>8.1} ms",
         field(parts, "sample_parallax_ms")?
     );
     println!(
