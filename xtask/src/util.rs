@@ -83,7 +83,9 @@ pub fn last_report(dir: &Path) -> anyhow::Result<PathBuf> {
     all.pop().context("no report folder")
 }
 
-/// The machine, for a measurement's record: CPUs, model and the widest vector instructions.
+/// The machine, for a measurement's record: CPUs, model and the widest vector instructions,
+/// and the kernels' path where `GRASPNET_KERNELS` forces one (it trains other models from the
+/// same seeds: a record must say which ran).
 pub fn machine() -> String {
     let cpus = std::thread::available_parallelism().map_or(0, |n| n.get());
     let info = std::fs::read_to_string("/proc/cpuinfo").unwrap_or_default();
@@ -107,7 +109,11 @@ pub fn machine() -> String {
             "avx2" => "AVX2, no AVX-512".into(),
             _ => "NEON".into(),
         });
-    format!("{cpus} CPUs ({model}, {isa})")
+    let forced = match std::env::var("GRASPNET_KERNELS") {
+        Ok(path) => format!("; the kernels' {path} path, forced by GRASPNET_KERNELS"),
+        Err(_) => String::new(),
+    };
+    format!("{cpus} CPUs ({model}, {isa}{forced})")
 }
 
 /// `text` with the lines between `<!-- {tag} {name} -->` and the next `<!-- /{tag} -->`
