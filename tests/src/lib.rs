@@ -6,7 +6,7 @@ pub mod soak;
 
 use cell_client::Cell;
 use cell_config::{CellConfig, ZenohMode};
-use cell_protocol::{Endpoints, ObjectTruth};
+use cell_protocol::{ClockRequest, Endpoints, ObjectTruth, State};
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitStatus, Stdio};
@@ -354,6 +354,17 @@ pub fn install_plugin(folder: &Path, manifest: &str, wasm: &str) {
         "installing {manifest}: {}",
         String::from_utf8_lossy(&out.stderr)
     );
+}
+
+/// The simulator's state now, without moving the arm: a clock query first, a command for
+/// which a lockstep simulator advances one frame and publishes its states. A bare wait for a
+/// state there lasts its lockstep timeout (20 s here: [`Sim::start_at`]); a realtime one
+/// answers the query and goes on.
+pub fn state_now(c: &Cell) -> State {
+    c.skip_states();
+    c.sim_clock(ClockRequest::query(), T)
+        .expect("the simulator's clock answers");
+    c.state(T).expect("the cell's state")
 }
 
 /// `cellhost run <program> --connect <sim>` with more arguments.

@@ -63,7 +63,7 @@ fn the_look_alike_under_the_camera_stops_the_pick_before_the_descent() {
         refused.log
     );
     // It stopped at the hover height, with the fingers open.
-    let s = c.fresh_state(T).unwrap();
+    let s = e2e::state_now(&c);
     assert!(s.ee_pose.xyz()[2] > 0.3, "the tool went down: {:?}", s.ee_pose);
     assert!(!s.holding);
     // The frame it judged is in the report.
@@ -148,7 +148,7 @@ fn a_servo_aligned_on_an_arm_of_the_cross_or_at_the_wrong_turn_is_centred_on_its
     // Over the taught grasp, by the cell's own state, at the height it looked from.
     let demo = Demo::load(&ws.path().join("demos/orange_cross")).unwrap();
     let [gx, gy] = [demo.record.grasp_pose[0], demo.record.grasp_pose[1]];
-    let [x, y, z] = c.fresh_state(T).unwrap().ee_pose.xyz();
+    let [x, y, z] = e2e::state_now(&c).ee_pose.xyz();
     let off_mm = 1e3 * (x - gx).hypot(y - gy);
     assert!(off_mm <= 2.0, "the tool is {off_mm:.1} mm from the taught grasp");
     assert!(z > 0.3, "it looked from the hover height: z {z:.3}");
@@ -173,7 +173,7 @@ fn a_servo_aligned_on_an_arm_of_the_cross_or_at_the_wrong_turn_is_centred_on_its
     assert!(centred.log.contains("turned there"), "{}", centred.log);
     // The wrist turned with the cross, give or take the cross's quarter-turn symmetry.
     let hover_yaw = cell_protocol::Pose(demo.record.hover_pose).yaw();
-    let turn = (c.fresh_state(T).unwrap().ee_pose.yaw() - hover_yaw).to_degrees();
+    let turn = (e2e::state_now(&c).ee_pose.yaw() - hover_yaw).to_degrees();
     let off = (turn - 40.0 + 45.0).rem_euclid(90.0) - 45.0;
     assert!(
         off.abs() <= 3.0,

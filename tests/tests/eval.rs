@@ -4,13 +4,29 @@
 
 use e2e::{Sim, Workspace, bin};
 use std::process::Command;
+use std::time::{Duration, Instant};
 
 #[test]
 fn scenes_and_episodes_are_judged_by_the_truth_and_an_untrained_model_scores_nothing() {
     let sim = Sim::start("lockstep");
     let ws = Workspace::new();
+    // This simulator waits up to 20 s on each frame for a command: the teaching's frame and
+    // the scenes' are asked for with one, so none of them lasts such a wait (until
+    // 2026-12-25 the pentagon's demonstration frame did: its rise to the hover pose ends
+    // where the next frame is not yet due).
+    let stalled = |what: &str, took: Duration| {
+        assert!(
+            took < Duration::from_secs(15),
+            "{what} waited out the lockstep timeout: {took:?}"
+        )
+    };
+    let t = Instant::now();
+    ws.teach(&sim, "teal_pentagon");
+    stalled("teaching", t.elapsed());
     ws.teach(&sim, "red_cube");
+    let t = Instant::now();
     let dir = ws.record_scenes(&sim, "red_cube", 4);
+    stalled("four scenes", t.elapsed());
     let scenes = graspnet::scene::load(&dir).unwrap();
     assert_eq!(scenes.len(), 4);
     let twin = sim.cell.block("red_cube").unwrap().lookalike.clone().unwrap();

@@ -252,20 +252,20 @@ fn a_plugin_that_fails_mid_servo_stops_the_arm_and_fails_the_step() {
                 && log.to_lowercase().contains(reason),
             "{mode}: the log does not name the plugin and `{reason}`:\n{log}"
         );
-        let s = sim.client().state(e2e::T).unwrap();
+        let s = e2e::state_now(&sim.client());
         assert_eq!(s.mode, ArmMode::Idle, "{mode}: the arm is not stopped: {s:?}");
     }
 
     // A plugin that never sees the target: the servo looks from four look-outs 5 cm around
     // where it started, then fails the step, the arm still at the last look-out.
-    let before = sim.client().state(e2e::T).unwrap().ee_pose.xyz();
+    let before = e2e::state_now(&sim.client()).ee_pose.xyz();
     let log = failed_servo("read", "");
     assert_eq!(log.matches("not seen yet: looking from").count(), 4, "{log}");
     assert!(
         log.contains("not seen from where the servo started nor from the 4 look-outs 5 cm around it"),
         "{log}"
     );
-    let s = sim.client().state(e2e::T).unwrap();
+    let s = e2e::state_now(&sim.client());
     assert_eq!(s.mode, ArmMode::Idle, "the arm is not stopped: {s:?}");
     let after = s.ee_pose.xyz();
     let moved = [after[0] - before[0], after[1] - before[1], after[2] - before[2]];
@@ -282,7 +282,7 @@ fn a_plugin_that_fails_mid_servo_stops_the_arm_and_fails_the_step() {
         log.contains("the wrist turns half a revolution") && log.contains("not aligned within 10 s"),
         "{log}"
     );
-    let yaw = sim.client().state(e2e::T).unwrap().ee_pose.yaw().to_degrees();
+    let yaw = e2e::state_now(&sim.client()).ee_pose.yaw().to_degrees();
     assert!(
         yaw.abs() < 96.0,
         "the tool is past the wrist's reach: yaw {yaw:.1}"
@@ -308,7 +308,7 @@ fn a_descent_out_of_reach_at_one_turn_goes_half_a_revolution_round() {
         "{}",
         r.log
     );
-    let p = sim.client().state(e2e::T).unwrap().ee_pose;
+    let p = e2e::state_now(&sim.client()).ee_pose;
     let [x, y, z] = p.xyz();
     assert!(
         (x - 0.333).hypot(y - 0.246) < 0.002 && (z - 0.015).abs() < 0.002,

@@ -369,7 +369,7 @@ fn a_full_disk_fails_the_write_with_a_clear_error_and_keeps_the_previous_files()
 
     // No room even for the report: refused before anything moves.
     let c = sim.client();
-    let at = c.state(T).unwrap();
+    let at = e2e::state_now(&c);
     let out = tempfile::tempdir().unwrap();
     let done = run_on_full_disk(ws.path(), "pick", &sim, 0, out.path());
     assert_eq!(done.status.code(), Some(3), "{}", done.log);
@@ -380,7 +380,7 @@ fn a_full_disk_fails_the_write_with_a_clear_error_and_keeps_the_previous_files()
         "{}",
         done.log
     );
-    let (a, b) = (at.ee_pose.xyz(), c.state(T).unwrap().ee_pose.xyz());
+    let (a, b) = (at.ee_pose.xyz(), e2e::state_now(&c).ee_pose.xyz());
     let moved = ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt();
     assert!(moved < 1e-4, "the arm moved {moved} m");
 }

@@ -128,7 +128,7 @@ fn no_record_makes_no_recording_and_a_bad_recording_path_moves_nothing() {
     assert!(!ws.last_report().join("run.mcap").exists());
 
     let c = sim.client();
-    let before = c.fresh_state(e2e::T).unwrap().ee_pose;
+    let before = e2e::state_now(&c).ee_pose;
     let away = ws.program(
         "away",
         "  - {call: move_to, with: {pose: {xyz: [0.45, 0.1, 0.35], yaw_deg: 0}}}\n",
@@ -145,7 +145,7 @@ fn no_record_makes_no_recording_and_a_bad_recording_path_moves_nothing() {
         "{}",
         refused.log
     );
-    let after = c.fresh_state(e2e::T).unwrap().ee_pose;
+    let after = e2e::state_now(&c).ee_pose;
     let moved = before
         .xyz()
         .iter()

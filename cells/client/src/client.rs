@@ -347,6 +347,16 @@ impl Cell {
         }
     }
 
+    /// The first frame after the cell's time `stamp_ns`, where a move ended. A zero twist
+    /// first (it holds a still arm still): after a move a lockstep cell waits for a command
+    /// before its next frame, which without one came only at its lockstep timeout.
+    pub fn frame_after_move(&self, stamp_ns: u64, timeout: Duration) -> Result<Frame, CellError> {
+        let _watch = self.watch_camera()?;
+        self.skip_frames();
+        self.twist(&Twist::zero())?;
+        self.next_frame_after(stamp_ns, timeout)
+    }
+
     /// Drops frames already received, so that the next one is taken after this call.
     pub fn skip_frames(&self) {
         if let Some(frames) = self.frames() {

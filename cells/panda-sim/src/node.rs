@@ -266,7 +266,12 @@ impl Node {
                         return Woke::Command;
                     }
                 }
-                Err(RecvTimeoutError::Timeout | RecvTimeoutError::Disconnected) => return Woke::Timeout,
+                Err(RecvTimeoutError::Timeout | RecvTimeoutError::Disconnected) => {
+                    // A controller that waits for a frame without commanding (docs/cell-protocol.md)
+                    // shows here: every such frame costs the whole timeout.
+                    tracing::debug!("lockstep: no command within {:?}", self.lockstep_timeout);
+                    return Woke::Timeout;
+                }
             }
         }
     }

@@ -385,8 +385,10 @@ fn model(plan: &Plan, object: &str) -> Option<Model> {
     })
 }
 
+/// The simulator's clock, asked for (a bare wait for a state would last a lockstep
+/// simulator's timeout once the episode's run has ended).
 fn clock_name(c: &Cell) -> anyhow::Result<String> {
-    Ok(match c.fresh_state(T)?.clock {
+    Ok(match c.sim_clock(cell_protocol::ClockRequest::query(), T)?.mode {
         cell_protocol::ClockMode::Lockstep => "lockstep",
         cell_protocol::ClockMode::Realtime => "realtime",
     }

@@ -55,7 +55,7 @@ pub fn record(
     )?;
     c.sim_place(layout.placements, T)?;
     let done = c.move_to(hover, None, T)?;
-    c.next_frame_after(done.stamp_ns, T)?;
+    c.frame_after_move(done.stamp_ns, T)?;
     let there = truth_of(c, &block.id)?;
     let k = &cell.camera;
     let demo_offset = [k.cx - there.image.pixel[0], k.cy - there.image.pixel[1]];
@@ -76,7 +76,7 @@ pub fn record(
         )?;
         let truth = c.sim_place(layout.placements.clone(), T)?;
         let done = c.move_to(hover, None, T)?;
-        let frame = c.next_frame_after(done.stamp_ns, T)?;
+        let frame = c.frame_after_move(done.stamp_ns, T)?;
         let seen = truth_of(c, &block.id)?;
         let turned = graspnet::symmetry::wrap((seen.image.yaw_deg - there.image.yaw_deg) as f32) as f64;
         let file = format!("scene-{seed}.png");

@@ -96,7 +96,7 @@ pub fn record_demo(ctx: &mut Ctx, args: &Args) -> anyhow::Result<Option<Value>> 
     // Up in free space, away from the block: at the cell's collaborative speed (a third of the
     // time of the slow approach's 0.1 m/s; the frame is taken once the arm is still).
     let up = ctx.cell.move_to(hover, None, T)?;
-    let frame = ctx.cell.next_frame_after(up.stamp_ns, T)?;
+    let frame = ctx.cell.frame_after_move(up.stamp_ns, T)?;
     let k = &ctx.config.camera;
     let record = DemoRecord {
         v: DEMO_VERSION,
