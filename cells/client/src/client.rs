@@ -347,12 +347,17 @@ impl Cell {
         }
     }
 
-    /// The first frame after the cell's time `stamp_ns`, where a move ended. A zero twist
-    /// first (it holds a still arm still): after a move a lockstep cell waits for a command
-    /// before its next frame, which without one came only at its lockstep timeout.
+    /// The first frame after the cell's time `stamp_ns`, where a move ended. The frame of now
+    /// first (a new watcher's, or the newest received); where that is the move's last, a zero
+    /// twist (it holds a still arm still): a lockstep cell waits for a command before its next
+    /// frame, which without one came only at its lockstep timeout. Commanding only then keeps
+    /// the frames a lockstep cell gives the same as before for the same commands.
     pub fn frame_after_move(&self, stamp_ns: u64, timeout: Duration) -> Result<Frame, CellError> {
         let _watch = self.watch_camera()?;
-        self.skip_frames();
+        let now = self.next_frame(timeout)?;
+        if now.meta.stamp_ns > stamp_ns {
+            return Ok(now);
+        }
         self.twist(&Twist::zero())?;
         self.next_frame_after(stamp_ns, timeout)
     }
