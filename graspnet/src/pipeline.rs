@@ -248,7 +248,6 @@ fn train_checked(
         attempts,
     };
     if !record.passed && check.refuse {
-        let seeds: Vec<String> = record.attempts.iter().map(|a| a.seed.to_string()).collect();
         let best = &record.attempts[k];
         anyhow::bail!(
             "{}: refused after {} trainings (seeds {}): none finds its target and nothing else on the cell's frames; the best {}. \
@@ -256,11 +255,22 @@ fn train_checked(
              around it helps), or check it with `graspnet verify`",
             target.name(),
             record.attempts.len(),
-            seeds.join(", "),
+            seeds(&record.attempts),
             best.summary
         );
     }
     Ok((outcome, Some(record), tried))
+}
+
+/// The attempts' seeds for a message. Where the last attempt reuses the first's seed from
+/// straight above, that is said, or the list reads as the same training twice.
+fn seeds(attempts: &[Attempt]) -> String {
+    let mixed = attempts.iter().any(|a| a.parallax != attempts[0].parallax);
+    let seed = |a: &Attempt| match mixed && !a.parallax {
+        true => format!("{} from straight above", a.seed),
+        false => a.seed.to_string(),
+    };
+    attempts.iter().map(seed).collect::<Vec<_>>().join(", ")
 }
 
 #[cfg(test)]
@@ -288,5 +298,29 @@ mod tests {
             .map(|j| (j.seed, j.parallax))
             .collect();
         assert_eq!(tried, [(7, false), (1_000_007, false), (2_000_007, false)]);
+    }
+
+    #[test]
+    fn a_refusal_says_which_attempt_was_from_straight_above() {
+        let tried = |job: &Job| -> Vec<Attempt> {
+            (0..3)
+                .map(|k| attempt(job, k, 3))
+                .map(|j| Attempt {
+                    seed: j.seed,
+                    parallax: j.parallax,
+                    passed: false,
+                    mistakes: 1,
+                    worst: 0.9,
+                    summary: String::new(),
+                })
+                .collect()
+        };
+        let parallax = Job {
+            parallax: true,
+            ..Job::new(Recipe::Multi, 7)
+        };
+        assert_eq!(seeds(&tried(&parallax)), "7, 1000007, 7 from straight above");
+        // Every attempt from above: nothing to tell apart.
+        assert_eq!(seeds(&tried(&Job::new(Recipe::Multi, 7))), "7, 1000007, 2000007");
     }
 }
