@@ -105,51 +105,36 @@ fn hard_negatives_find_the_cross_in_held_out_scenes_where_the_papers_labels_miss
     ws.record_scenes(&sim, "orange_cross", SCENES);
     drop(sim);
 
-    // Same seeds, same data: one training each (no retry: this measures the training, not
-    // the check's second chance), by today's recipe and by the one before.
-    let (mut before, mut now) = (vec![], vec![]);
-    for seed in ["0", "1", "2"] {
-        let b = answers(
-            &ws,
-            &train(
-                ws.path(),
-                &format!("before-{seed}"),
-                &["--seed", seed, "--attempts", "0", "--own-frame-only"],
-            ),
-        );
-        let n = answers(
-            &ws,
-            &train(
+    // One training per seed (no retry: this measures the training, not the check's second
+    // chance). The recipe from before the other frames' negatives (`--own-frame-only`) is not
+    // trained here: the suite asserts today's (its figures by seed are in docs/graspnet.md).
+    let now: Vec<Answers> = ["0", "1", "2"]
+        .iter()
+        .map(|seed| {
+            let model = train(
                 ws.path(),
                 &format!("now-{seed}"),
                 &["--seed", seed, "--attempts", "0"],
-            ),
-        );
-        eprintln!(
-            "seed {seed}: first answers right {}/{SCENES} now (on the cross {}, off it: {:?}), {}/{SCENES} before (off: {:?})",
-            n.right, n.on, n.off, b.right, b.off
-        );
-        before.push(b);
-        now.push(n);
-    }
-    let right = |a: &[Answers]| a.iter().map(|a| a.right).collect::<Vec<_>>();
-    eprintln!(
-        "held-out first answers right, by seed: {:?} now, {:?} before (of {SCENES})",
-        right(&now),
-        right(&before)
-    );
-    // Measured on this cell (2026-12-21, 2 cores), right by seed: 16, 16, 16 now and 16, 13,
-    // 13 before when this test ran alone, 16, 16, 13 and 15, 16, 11 inside the whole suite
-    // (the same each time; why the two differ is open). Today's misses are near the cross
+            );
+            let n = answers(&ws, &model);
+            eprintln!(
+                "seed {seed}: first answers right {}/{SCENES} (on the cross {}, off it: {:?})",
+                n.right, n.on, n.off
+            );
+            n
+        })
+        .collect();
+    let right: Vec<usize> = now.iter().map(|a| a.right).collect();
+    // Measured on this cell (2026-12-21, 2 cores), right by seed: 16, 16, 16 when this test
+    // ran alone, 16, 16, 13 inside the whole suite (the same each time; why the two differ is
+    // open); the recipe before: 16, 13, 13 and 15, 16, 11. Today's misses are near the cross
     // or not seen (score under 0.5: no descent); before, seed 2 answered 0.92-0.96 on the
     // table 130 px away, the outside run's failure.
     for (seed, n) in now.iter().enumerate() {
         assert!(
             n.off.is_empty(),
-            "seed {seed}: first answers off the cross: {:?} (right {:?} now, {:?} before)",
-            n.off,
-            right(&now),
-            right(&before)
+            "seed {seed}: first answers off the cross: {:?} (right by seed {right:?})",
+            n.off
         );
     }
     // On the cross, not right: on this AVX-512 machine (2026-12-24, the kernels' avx512
@@ -160,7 +145,6 @@ fn hard_negatives_find_the_cross_in_held_out_scenes_where_the_papers_labels_miss
     let on: Vec<usize> = now.iter().map(|n| n.on).collect();
     assert!(
         on.iter().all(|&n| n >= SCENES / 2),
-        "every seed's model must see the cross in most scenes: on it in {on:?} of {SCENES} (right {:?})",
-        right(&now)
+        "every seed's model must see the cross in most scenes: on it in {on:?} of {SCENES} (right {right:?})"
     );
 }
