@@ -124,6 +124,7 @@ fn test(extra: &[String]) -> anyhow::Result<()> {
     // The binaries' features are the tests' (workspace-features): else whichever of the
     // demo's build and this one came second compiled zenoh, burn and regex again.
     features::check()?;
+    features::check_unoptimised(std::path::Path::new("."))?;
     util::build_suite()?;
     // The kernel tests run every instruction set this CPU has against the plain loops; say
     // which those are, and which the suite cannot test here.
