@@ -78,7 +78,7 @@ pub const PLUGINS: [&str; 4] = ["vision-grasp", "template-match", "misbehave", "
 fn plugins() -> anyhow::Result<()> {
     println!(
         "setup: building the vision plugins for {TARGET} (release; tract inside vision-grasp: \
-         3-5 minutes the first time on 2 cores, seconds after)"
+         3-6 minutes the first time on 2 cores, seconds after)"
     );
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     let mut cmd = Command::new(cargo);

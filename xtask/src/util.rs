@@ -45,7 +45,7 @@ pub fn cargo(args: &[&str]) -> anyhow::Result<()> {
 /// so that a cold build of many minutes does not look like a hang.
 pub fn build_bins() -> anyhow::Result<()> {
     println!(
-        "build: the workspace's binaries (dev profile, dependencies optimised; about 20 minutes \
+        "build: the workspace's binaries (dev profile, dependencies optimised; about 25 minutes \
          the first time on 2 cores, seconds after)"
     );
     cargo(&["build", "--workspace", "--bins"])
@@ -55,7 +55,7 @@ pub fn build_bins() -> anyhow::Result<()> {
 /// the binaries as real processes, so both come from this one build.
 pub fn build_suite() -> anyhow::Result<()> {
     println!(
-        "build: the binaries, tests and examples (about 22 minutes the first time on 2 cores, \
+        "build: the binaries, tests and examples (about 25 minutes the first time on 2 cores, \
          a few minutes after the demo's build, seconds after)"
     );
     cargo(&["build", "--workspace", "--bins", "--tests", "--examples"])
