@@ -83,7 +83,7 @@ fn train(ws: &Path, name: &str, extra: &[&str]) -> std::path::PathBuf {
 }
 
 #[test]
-fn hard_negatives_find_the_cross_in_held_out_scenes_where_the_papers_labels_miss_it() {
+fn hard_negatives_find_the_cross_in_held_out_scenes_whatever_the_training_seed() {
     // The cross taught here, by the simulator's operator (the scenes need its ground truth);
     // the nine other blocks are the fixture demonstrations, for the multi recipe's negatives.
     let sim = Sim::start("lockstep");
