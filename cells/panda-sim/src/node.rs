@@ -205,8 +205,11 @@ impl Node {
                 ClockMode::Lockstep => &frames_ls,
             };
             self.publish_frame(frames)?;
+            // With the camera off too: a lockstep cell that ran free while idle would advance
+            // by however long the controller took to send its next command, wall time, and
+            // two teachings of one block gave different frames.
             let lockstep = self.clock == ClockMode::Lockstep;
-            if lockstep && self.camera && !self.sim.arm_busy() && !self.sim.gripper_busy() {
+            if lockstep && !self.sim.arm_busy() && !self.sim.gripper_busy() {
                 while self.wait_for_command() == Woke::Watched {
                     self.publish_frame(&frames_ls)?;
                 }

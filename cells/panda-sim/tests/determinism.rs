@@ -4,9 +4,16 @@
 mod common;
 
 use cell_client::Cell;
-use cell_protocol::Twist;
+use cell_protocol::{ClockRequest, Pose, Twist};
 use common::{Sim, T};
 use std::hash::{DefaultHasher, Hash, Hasher};
+use std::time::Duration;
+
+fn hash(rgb: &[u8]) -> u64 {
+    let mut h = DefaultHasher::new();
+    rgb.hash(&mut h);
+    h.finish()
+}
 
 /// Resets with `seed`, then drives the arm frame by frame; returns a hash of every frame.
 fn run(c: &Cell, seed: u64) -> Vec<u64> {
@@ -24,9 +31,7 @@ fn run(c: &Cell, seed: u64) -> Vec<u64> {
         .unwrap();
         let stamp = frame.meta.stamp_ns;
         frame = c.next_frame_after(stamp, T).unwrap();
-        let mut h = DefaultHasher::new();
-        frame.rgb.hash(&mut h);
-        hashes.push(h.finish());
+        hashes.push(hash(&frame.rgb));
     }
     hashes
 }
@@ -51,4 +56,31 @@ fn same_seed_and_commands_give_identical_frames() {
     assert_eq!(first, again, "a reset with the same seed replays differently");
     assert_eq!(first, in_b, "another simulator process replays differently");
     assert_ne!(first[0], other_seed[0], "another seed should give another layout");
+}
+
+/// The teach skill's way: the camera off for the moves, on again for the frame. Between the
+/// move's end and the next command the arm is idle, and however long the controller takes
+/// there (wall time: a loaded machine, a model loading) the cell must not run on, or the same
+/// commands give another frame. (It ran free there until 2026-12-25: two teachings of a block
+/// gave frames up to 1 s of cell time apart.)
+#[test]
+fn with_the_camera_off_an_idle_lockstep_cell_still_waits_for_the_controller() {
+    let sim = Sim::start("lockstep");
+    let c = sim.client();
+    let take = |pause: Duration| {
+        let reset = c.sim_reset(Some(3), T).unwrap();
+        c.sim_clock(ClockRequest::camera(false), T).unwrap();
+        let done = c.move_to(Pose::top_down([0.5, 0.05, 0.3], 0.3), None, T).unwrap();
+        std::thread::sleep(pause);
+        c.sim_clock(ClockRequest::camera(true), T).unwrap();
+        let f = c.frame_after_move(done.stamp_ns, T).unwrap();
+        // (in microseconds: the stamps are the float cell time in ns, rounded)
+        ((f.meta.stamp_ns - reset.stamp_ns + 500) / 1000, hash(&f.rgb))
+    };
+    let quick = take(Duration::ZERO);
+    let slow = take(Duration::from_millis(600));
+    assert_eq!(
+        quick, slow,
+        "(cell time since the reset, frame hash) after a quick and a slow controller"
+    );
 }

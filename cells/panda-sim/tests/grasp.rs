@@ -3,13 +3,13 @@
 mod common;
 
 use cell_protocol::{ClockRequest, GripperAction, Placement, Pose};
-use common::{Sim, T, park_all_but};
+use common::{Sim, T, park_all_but, tick};
 
 #[test]
 fn each_block_is_held_while_lifted_10cm() {
     let sim = Sim::start("lockstep");
     let c = sim.client();
-    // Physics alone: nothing here needs the camera, and it makes the moves run free.
+    // Physics alone: nothing here needs the camera (no renders).
     c.sim_clock(ClockRequest::camera(false), T).unwrap();
     let table = sim.cell.table.height;
     let hover = table + sim.cell.hover_height;
@@ -37,11 +37,15 @@ fn each_block_is_held_while_lifted_10cm() {
         let up = c
             .move_to(Pose::top_down([x, y, grasp_z + 0.10], yaw), Some(0.1), T)
             .unwrap();
-        // Hold it up there for a second of the cell's time.
-        let mut state = c.fresh_state(T).unwrap();
-        while state.stamp_ns < up.stamp_ns + 1_000_000_000 {
-            state = c.fresh_state(T).unwrap();
-        }
+        // Hold it up there for a second of the cell's time: a clock query is a command, for
+        // which the lockstep cell advances a frame (camera or not).
+        let state = loop {
+            tick(&c);
+            let s = c.state(T).unwrap();
+            if s.stamp_ns >= up.stamp_ns + 1_000_000_000 {
+                break s;
+            }
+        };
         let after = c
             .sim_truth(T)
             .unwrap()

@@ -53,7 +53,7 @@ fn sim_operator(ctx: &mut Ctx, object: &str) -> anyhow::Result<Pose> {
     let table = ctx.config.table.height;
     let grasp = Pose::top_down([x, y, table + (obj.top_z / 2.0 - 0.005).max(0.006)], yaw);
     let hover = Pose::top_down([x, y, table + ctx.config.hover_height], yaw);
-    // Nothing needs the camera on the way: the simulator runs the moves free without it.
+    // Nothing needs the camera on the way: no frames rendered for the moves.
     ctx.cell.sim_clock(ClockRequest::camera(false), T)?;
     // (Half a revolution round where the cell cannot reach it at that turn: motion.rs.)
     let moved = go_either_way(ctx, hover, None).and_then(|over| {

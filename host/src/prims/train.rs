@@ -45,7 +45,7 @@ pub fn train_model(ctx: &mut Ctx, args: &Args) -> anyhow::Result<Option<Value>> 
     // A real cell's camera renders on its own hardware; a realtime simulator's renders on the
     // cores that train (its 30 Hz took 50 s where the same fine-tune alone took 39 s). Nothing
     // looks at frames while a model trains, so a realtime simulator stops rendering meanwhile.
-    // (Not a lockstep one: without its camera it runs its physics free, on a core of its own.)
+    // (Not a lockstep one: it waits for the host's next command, rendering only for a watcher.)
     let pause_camera = match ctx.config.sim {
         Some(_) => {
             let clock = ctx.cell.sim_clock(ClockRequest::query(), T)?;
