@@ -18,12 +18,18 @@ impl Drop for Killed {
 
 /// Starts panda-sim (the workspace build) on a free port; returns it and its endpoint once it is ready.
 pub fn start_sim(root: &Path, clock: &str) -> anyhow::Result<(Killed, String)> {
-    start_sim_at(&root.join("target/debug/panda-sim"), clock, None)
+    start_sim_at(&root.join("target/debug/panda-sim"), clock, None, None)
 }
 
 /// Starts the panda-sim binary `exe` on a free port (as [`start_sim`]).
-/// `cell`: its cell.yaml (default: the one panda-sim was built with).
-pub fn start_sim_at(exe: &Path, clock: &str, cell: Option<&Path>) -> anyhow::Result<(Killed, String)> {
+/// `cell`: its cell.yaml (default: the one panda-sim was built with); `lockstep_timeout_ms`:
+/// how long a lockstep cell waits for a command (default: cell.yaml's).
+pub fn start_sim_at(
+    exe: &Path,
+    clock: &str,
+    cell: Option<&Path>,
+    lockstep_timeout_ms: Option<u64>,
+) -> anyhow::Result<(Killed, String)> {
     let port = std::net::TcpListener::bind("127.0.0.1:0")?.local_addr()?.port();
     let endpoint = format!("tcp/127.0.0.1:{port}");
     let mut cmd = Command::new(exe);
@@ -31,6 +37,9 @@ pub fn start_sim_at(exe: &Path, clock: &str, cell: Option<&Path>) -> anyhow::Res
         cell.iter()
             .flat_map(|c| [std::ffi::OsStr::new("--cell"), c.as_os_str()]),
     );
+    if let Some(ms) = lockstep_timeout_ms {
+        cmd.args(["--lockstep-timeout-ms", &ms.to_string()]);
+    }
     let sim = start_until(&mut cmd, "panda-sim: ready").context("starting panda-sim")?;
     Ok((sim, endpoint))
 }

@@ -62,6 +62,9 @@ const QUICK_OBJECTS: [&str; 2] = ["red_cube", "orange_cross"];
 /// the train skill keep the defaults: a shorter one is what the check after training refuses
 /// (at 200 iterations the cross's was), and the smoke test is of what a user runs.
 const QUICK_PAPER_ITERATIONS: &str = "64";
+/// The lockstep cell's wait for a command, the most panda-sim takes: an idle wait the host
+/// should not make would show as a minute, not be hidden in the run's time.
+const LOCKSTEP_WAIT_MS: u64 = 60_000;
 
 pub fn run(root: &Path, o: &Options) -> anyhow::Result<()> {
     if !o.no_build {
@@ -96,7 +99,10 @@ pub fn run(root: &Path, o: &Options) -> anyhow::Result<()> {
         )
     };
     write_run(root, &dir, o)?;
-    let (_sim, endpoint) = start_sim_at(&bin("panda-sim"), &o.clock, Some(&cell))?;
+    // A lockstep cell that waits for the host as long as it takes: with the cell's 100 ms a
+    // host slowed by the machine's load (a model loading, a search) let the cell run on
+    // without it, and one run's demonstrations and episodes differed from another's.
+    let (_sim, endpoint) = start_sim_at(&bin("panda-sim"), &o.clock, Some(&cell), Some(LOCKSTEP_WAIT_MS))?;
     let connect = ["--connect", endpoint.as_str()];
 
     // Every block taught once; the training seeds' workspaces share the demonstrations.

@@ -27,7 +27,7 @@ pub fn run(root: &Path) -> anyhow::Result<()> {
     crate::util::build_suite()?;
     let bin = |n: &str| root.join("target/debug").join(n);
     let ws = root.join("runs/bench-first-pick");
-    let (_sim, endpoint) = start_sim_at(&bin("panda-sim"), "realtime", None)?;
+    let (_sim, endpoint) = start_sim_at(&bin("panda-sim"), "realtime", None, None)?;
     let programs = root.join("cells/panda-blocks/programs");
     let cellhost = |program: &Path| {
         let mut c = Command::new(bin("cellhost"));

@@ -25,7 +25,7 @@ pub fn run(root: &Path) -> anyhow::Result<()> {
     crate::util::build_suite()?;
     let bin = |n: &str| root.join("target/debug").join(n);
     let ws = root.join("runs/bench-live-view");
-    let (_sim, endpoint) = start_sim_at(&bin("panda-sim"), "realtime", None)?;
+    let (_sim, endpoint) = start_sim_at(&bin("panda-sim"), "realtime", None, None)?;
     if !ws.join("models/red_cube.onnx").exists() {
         println!("live-view: teaching every block and training the red cube (once, not timed)");
         let teach_all = root.join("cells/panda-blocks/programs/teach-all.yaml");
