@@ -52,6 +52,20 @@ enum Inbox {
     Watched,
 }
 
+impl Inbox {
+    fn is_command(&self) -> bool {
+        match self {
+            Inbox::Twist(_) => true,
+            Inbox::Query(kind, _) => kind.is_command(),
+            Inbox::Watched => false,
+        }
+    }
+}
+
+/// Lockstep: held messages past this many mean a controller that commands faster than the
+/// frames come; they are then all applied at once, as before the rule of one a frame.
+const HELD_MAX: usize = 64;
+
 /// How a lockstep wait for the controller's command ended.
 #[derive(PartialEq)]
 enum Woke {
@@ -76,6 +90,10 @@ struct Node {
     camera: bool,
     pending_move: Option<Query>,
     pending_gripper: Option<Query>,
+    /// Lockstep: what came after the frame's command, in order, for the frames after it. One
+    /// command a frame, whenever each arrives: two sent back to back (a clock query, then a
+    /// setting) advanced one frame or two by how soon the second came.
+    held: std::collections::VecDeque<Inbox>,
     steps_per_frame: u64,
     steps_per_state: u64,
     /// Realtime only.
@@ -149,6 +167,7 @@ pub fn run(cell: CellConfig, opts: NodeOptions, shutdown: Arc<AtomicBool>) -> an
         camera: true,
         pending_move: None,
         pending_gripper: None,
+        held: Default::default(),
         steps_per_frame,
         steps_per_state: (0.01 / dt).round().max(1.0) as u64,
         pacer: Pacer::new(0.0),
@@ -209,12 +228,21 @@ impl Node {
             // by however long the controller took to send its next command, wall time, and
             // two teachings of one block gave different frames.
             let lockstep = self.clock == ClockMode::Lockstep;
+            let mut commanded = false;
             if lockstep && !self.sim.arm_busy() && !self.sim.gripper_busy() {
-                while self.wait_for_command() == Woke::Watched {
-                    self.publish_frame(&frames_ls)?;
+                loop {
+                    match self.wait_for_command() {
+                        Woke::Watched => self.publish_frame(&frames_ls)?,
+                        Woke::Command => break commanded = true,
+                        Woke::Timeout => break,
+                    }
                 }
             }
-            self.drain();
+            self.drain(match (lockstep, commanded) {
+                (false, _) => usize::MAX,
+                (true, true) => 0,
+                (true, false) => 1,
+            });
             for _ in 0..self.steps_per_frame {
                 self.sim.step(&mut events);
                 for e in events.drain(..) {
@@ -226,7 +254,7 @@ impl Node {
                 }
                 if self.clock == ClockMode::Realtime {
                     self.pacer.pace(self.sim.time());
-                    self.drain();
+                    self.drain(usize::MAX);
                 }
             }
         }
@@ -259,6 +287,11 @@ impl Node {
     /// Lockstep: answer what comes until the controller's next command or the timeout; a
     /// new watcher of the camera interrupts the wait (its first frame is due now).
     fn wait_for_command(&mut self) -> Woke {
+        while let Some(msg) = self.held.pop_front() {
+            if self.handle(msg) {
+                return Woke::Command;
+            }
+        }
         let deadline = Instant::now() + self.lockstep_timeout;
         loop {
             let left = deadline.saturating_duration_since(Instant::now());
@@ -279,9 +312,28 @@ impl Node {
         }
     }
 
-    fn drain(&mut self) {
-        while let Ok(msg) = self.inbox.try_recv() {
+    /// Handles what came, at most `commands` commands of it: in lockstep one a frame (none
+    /// more once the wait took the frame's), the rest and what follows it held, in order, for
+    /// the frames after; in realtime all.
+    fn drain(&mut self, mut commands: usize) {
+        let mut came = std::mem::take(&mut self.held);
+        came.extend(self.inbox.try_iter());
+        for msg in came {
+            if !self.held.is_empty() || (commands == 0 && msg.is_command()) {
+                self.held.push_back(msg);
+                continue;
+            }
+            commands = commands.saturating_sub(msg.is_command().into());
             self.handle(msg);
+        }
+        if self.held.len() > HELD_MAX {
+            tracing::warn!(
+                held = self.held.len(),
+                "lockstep: the controller sends commands faster than frames come; all applied now"
+            );
+            while let Some(msg) = self.held.pop_front() {
+                self.handle(msg);
+            }
         }
     }
 

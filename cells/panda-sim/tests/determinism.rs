@@ -84,3 +84,21 @@ fn with_the_camera_off_an_idle_lockstep_cell_still_waits_for_the_controller() {
         "(cell time since the reset, frame hash) after a quick and a slow controller"
     );
 }
+
+/// One command a frame, however soon after one another they come: two twists sent back to
+/// back advance the cell two frames, not one or two by how soon the second arrived.
+#[test]
+fn a_lockstep_cell_applies_one_command_a_frame() {
+    let sim = Sim::start("lockstep");
+    let c = sim.client();
+    let period = (1e9 / sim.cell.camera.rate_hz).round() as i64;
+    for round in 0..20 {
+        let before = common::tick(&c) as i64;
+        c.twist(&Twist::new(0.01, 0.0, 0.0, 0.0)).unwrap();
+        c.twist(&Twist::zero()).unwrap();
+        let after = common::tick(&c) as i64;
+        // The first clock query's frame, then one for each twist.
+        let frames = ((after - before) as f64 / period as f64).round();
+        assert_eq!(frames, 3.0, "round {round}: {} ns of cell time", after - before);
+    }
+}
