@@ -161,6 +161,24 @@ impl Ctx {
         Ok(self.cell.state(T)?)
     }
 
+    /// A frame taken after this call (within `timeout`), from where the arm stands: the arm stopped first (a
+    /// command, for which a lockstep cell renders its next frame). A lockstep simulator's clock
+    /// then names the frame to take: a camera watch begun just before has the frame of now
+    /// sent at once, and whether that came before the old frames were dropped decided which
+    /// frame was taken, so two runs of one episode differed.
+    pub fn frame_now(&self, timeout: Duration) -> anyhow::Result<cell_client::Frame> {
+        let _watch = self.cell.watch_camera()?;
+        self.cell.skip_frames();
+        self.halt();
+        if self.config.sim.is_some() {
+            let clock = self.cell.sim_clock(cell_protocol::ClockRequest::query(), T)?;
+            if clock.mode == cell_protocol::ClockMode::Lockstep {
+                return Ok(self.cell.next_frame_after(clock.sim_time_ns, timeout)?);
+            }
+        }
+        Ok(self.cell.next_frame(timeout)?)
+    }
+
     /// The cell is a simulator only if it answers the simulator's keys; a real cell does not.
     pub fn require_sim(&self, what: &str) -> anyhow::Result<()> {
         anyhow::ensure!(

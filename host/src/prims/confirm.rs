@@ -32,10 +32,7 @@ pub const WIDTH_TOL_M: f64 = 0.004;
 const SLACK_DEG: f32 = 12.0;
 
 pub(super) fn frame_now(ctx: &Ctx) -> anyhow::Result<Frame> {
-    ctx.cell.skip_frames();
-    ctx.halt();
-    let f = ctx.cell.next_frame(T)?;
-    Ok(Frame::from_rgb8(&f.to_image()))
+    Ok(Frame::from_rgb8(&ctx.frame_now(T)?.to_image()))
 }
 
 pub(super) fn demo(ctx: &Ctx, object: &str) -> anyhow::Result<Demo> {

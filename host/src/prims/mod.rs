@@ -44,9 +44,7 @@ pub fn call(ctx: &mut Ctx, name: &str, args: &Args) -> anyhow::Result<Option<Val
 }
 
 fn capture(ctx: &mut Ctx, args: &Args) -> anyhow::Result<Option<Value>> {
-    ctx.cell.skip_frames();
-    ctx.halt();
-    let frame = ctx.cell.next_frame(T)?;
+    let frame = ctx.frame_now(T)?;
     let path = ctx.report.save_frame(args.str("name"), &frame.to_image())?;
     Ok(Some(record([("path", Value::Str(path.display().to_string()))])))
 }

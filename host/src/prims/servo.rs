@@ -411,12 +411,9 @@ fn patience(ctx: &Ctx, ms: u64) -> anyhow::Result<u64> {
     Ok(before)
 }
 
-/// The first frame from where the arm stands: a command first, for which a lockstep cell
-/// renders its next frame.
+/// The first frame from where the arm stands (Ctx::frame_now).
 fn fresh_frame(ctx: &Ctx) -> anyhow::Result<Frame> {
-    ctx.cell.skip_frames();
-    ctx.halt();
-    Ok(ctx.cell.next_frame(Duration::from_secs(2))?)
+    ctx.frame_now(Duration::from_secs(2))
 }
 
 /// Moves the camera to a look-out. A lockstep cell waits for its controller on every frame,
