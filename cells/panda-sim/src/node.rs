@@ -211,12 +211,19 @@ impl Node {
             .wait()
             .map_err(|e| anyhow::anyhow!("{e}"))?;
         self.watched.fetch_or(now.matching(), Ordering::SeqCst);
-        let state = self
-            .session
-            .declare_publisher(self.keys.state())
-            .express(true)
-            .wait()
-            .map_err(|e| anyhow::anyhow!("{e}"))?;
+        // States likewise: a lockstep controller reads the states of the frame its command
+        // advanced, and one dropped beside a frame left it waiting for the cell's timeout
+        // (cells/panda-sim/tests/motion.rs stalled 20 s so, on a loaded machine).
+        let state_publisher = |cc| {
+            self.session
+                .declare_publisher(self.keys.state())
+                .congestion_control(cc)
+                .express(true)
+                .wait()
+                .map_err(|e| anyhow::anyhow!("{e}"))
+        };
+        let states_rt = state_publisher(CongestionControl::Drop)?;
+        let states_ls = state_publisher(CongestionControl::Block)?;
         let mut events = Vec::new();
         while !shutdown.load(Ordering::Relaxed) {
             let frames = match self.clock {
@@ -250,6 +257,10 @@ impl Node {
                 }
                 if self.sim.steps().is_multiple_of(self.steps_per_state) {
                     let s = encode(&self.sim.state(self.clock));
+                    let state = match self.clock {
+                        ClockMode::Realtime => &states_rt,
+                        ClockMode::Lockstep => &states_ls,
+                    };
                     state.put(s).wait().map_err(|e| anyhow::anyhow!("{e}"))?;
                 }
                 if self.clock == ClockMode::Realtime {
