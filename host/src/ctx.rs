@@ -152,13 +152,29 @@ impl Ctx {
     }
 
     /// A state taken after this call. The zero twist first is a command: a lockstep cell
-    /// advances one frame for it (and publishes states); a realtime one holds still.
+    /// advances one frame for it (and publishes states); a realtime one holds still. In a
+    /// lockstep simulator the clock's answer names the state: the first after it (the frame's
+    /// states come within a millisecond, and which one a reader got first depended on when
+    /// its thread ran).
     pub fn state_now(&self) -> anyhow::Result<cell_protocol::State> {
         // The old states dropped first: a lockstep cell answers the command with its next
         // states within a millisecond, before a drop after it would run.
         self.cell.skip_states();
         self.halt();
+        if let Some(t) = self.lockstep_sim_time()? {
+            return Ok(self.cell.state_after(t, T)?);
+        }
         Ok(self.cell.state(T)?)
+    }
+
+    /// In a lockstep simulator, its time now, by a clock query (a command: the cell then
+    /// advances a frame); else None.
+    fn lockstep_sim_time(&self) -> anyhow::Result<Option<u64>> {
+        if self.config.sim.is_none() {
+            return Ok(None);
+        }
+        let clock = self.cell.sim_clock(cell_protocol::ClockRequest::query(), T)?;
+        Ok((clock.mode == cell_protocol::ClockMode::Lockstep).then_some(clock.sim_time_ns))
     }
 
     /// A frame taken after this call (within `timeout`), from where the arm stands: the arm stopped first (a
@@ -170,11 +186,8 @@ impl Ctx {
         let _watch = self.cell.watch_camera()?;
         self.cell.skip_frames();
         self.halt();
-        if self.config.sim.is_some() {
-            let clock = self.cell.sim_clock(cell_protocol::ClockRequest::query(), T)?;
-            if clock.mode == cell_protocol::ClockMode::Lockstep {
-                return Ok(self.cell.next_frame_after(clock.sim_time_ns, timeout)?);
-            }
+        if let Some(t) = self.lockstep_sim_time()? {
+            return Ok(self.cell.next_frame_after(t, timeout)?);
         }
         Ok(self.cell.next_frame(timeout)?)
     }

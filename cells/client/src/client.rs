@@ -22,6 +22,10 @@ const SLICE: Duration = Duration::from_millis(10);
 const LINK_EVERY: u32 = 10;
 /// How many unread events a client keeps (the oldest go first).
 const EVENTS_KEPT: usize = 256;
+/// States kept in order (0.64 s of the cell's 100 Hz): the newest is what `state` gives, and
+/// `state_after` takes the first after a time from them in order. With only the newest kept,
+/// which of a lockstep frame's states a reader got depended on when its thread ran.
+const STATES_KEPT: usize = 64;
 
 #[derive(Debug, thiserror::Error)]
 pub enum CellError {
@@ -118,7 +122,7 @@ impl Cell {
         let keys = Keys::new(&cell.id);
         let states = session
             .declare_subscriber(keys.state())
-            .with(RingChannel::new(1))
+            .with(RingChannel::new(STATES_KEPT))
             .wait()
             .map_err(zerr)?;
         // The latest events, older ones dropped: a client that does not read them for a while
@@ -371,20 +375,29 @@ impl Cell {
 
     /// The newest robot state (waits for one if none arrived yet).
     pub fn state(&self, timeout: Duration) -> Result<State, CellError> {
-        let sample = self.sliced(
+        let mut sample = self.next_state_sample(timeout)?;
+        while let Ok(Some(newer)) = self.states.try_recv() {
+            sample = newer;
+        }
+        decode_state(&sample)
+    }
+
+    /// The oldest state kept, or the next to come.
+    fn next_state_sample(&self, timeout: Duration) -> Result<Sample, CellError> {
+        self.sliced(
             || self.keys.state(),
             timeout,
             |t| self.states.recv_timeout(t).map_err(zerr),
-        )?;
-        decode(&sample.payload().to_bytes()).map_err(|e| CellError::Protocol(e.to_string()))
+        )
     }
 
-    /// The first state taken with a stamp after the cell's time `stamp_ns` (as
-    /// [`Cell::next_frame_after`] for frames).
+    /// The first state with a stamp after the cell's time `stamp_ns`, of those kept and to come,
+    /// in order (as [`Cell::next_frame_after`] for frames).
     pub fn state_after(&self, stamp_ns: u64, timeout: Duration) -> Result<State, CellError> {
         let deadline = Instant::now() + timeout;
         loop {
-            let s = self.state(deadline.saturating_duration_since(Instant::now()))?;
+            let sample = self.next_state_sample(deadline.saturating_duration_since(Instant::now()))?;
+            let s = decode_state(&sample)?;
             if s.stamp_ns > stamp_ns {
                 return Ok(s);
             }
@@ -626,4 +639,8 @@ mod error_reply_tests {
         let refused = encode(&ErrorReply::new(cell_protocol::ErrorCode::BadRequest, "no"));
         assert!(matches!(error_reply("k", t, &refused), CellError::Refused(_)));
     }
+}
+
+fn decode_state(sample: &Sample) -> Result<State, CellError> {
+    decode(&sample.payload().to_bytes()).map_err(|e| CellError::Protocol(e.to_string()))
 }
