@@ -177,11 +177,11 @@ impl Ctx {
         Ok((clock.mode == cell_protocol::ClockMode::Lockstep).then_some(clock.sim_time_ns))
     }
 
-    /// A frame taken after this call (within `timeout`), from where the arm stands: the arm stopped first (a
-    /// command, for which a lockstep cell renders its next frame). A lockstep simulator's clock
-    /// then names the frame to take: a camera watch begun just before has the frame of now
-    /// sent at once, and whether that came before the old frames were dropped decided which
-    /// frame was taken, so two runs of one episode differed.
+    /// A frame taken after this call (within `timeout`), from where the arm stands: the arm
+    /// stopped first (a command, for which a lockstep cell renders its next frame). A lockstep
+    /// simulator's clock then names the frame to take: a camera watch begun just before has
+    /// the frame of now sent at once, and whether that came before the old frames were
+    /// dropped decided which frame was taken, so two runs of one episode differed.
     pub fn frame_now(&self, timeout: Duration) -> anyhow::Result<cell_client::Frame> {
         let _watch = self.cell.watch_camera()?;
         self.cell.skip_frames();
