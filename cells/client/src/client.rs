@@ -621,6 +621,10 @@ fn error_reply(key: &str, timeout: Duration, bytes: &[u8]) -> CellError {
     }
 }
 
+fn decode_state(sample: &Sample) -> Result<State, CellError> {
+    decode(&sample.payload().to_bytes()).map_err(|e| CellError::Protocol(e.to_string()))
+}
+
 #[cfg(test)]
 mod error_reply_tests {
     use super::*;
@@ -639,8 +643,4 @@ mod error_reply_tests {
         let refused = encode(&ErrorReply::new(cell_protocol::ErrorCode::BadRequest, "no"));
         assert!(matches!(error_reply("k", t, &refused), CellError::Refused(_)));
     }
-}
-
-fn decode_state(sample: &Sample) -> Result<State, CellError> {
-    decode(&sample.payload().to_bytes()).map_err(|e| CellError::Protocol(e.to_string()))
 }
