@@ -193,13 +193,14 @@ impl Grasp {
         Ok(outcome(decide(&self.servo, &candidates, w, h), candidates))
     }
 
-    /// Each window's best cell, as a candidate in the frame.
+    /// Each window's best cell on the frame, as a candidate.
     fn scored(&mut self, planes: &Pixels, windows: &[Window]) -> Result<Vec<Candidate>, String> {
         let maps = self.maps.maps(planes, windows)?;
+        let frame = (planes.width as f32, planes.height as f32);
         Ok(maps
             .iter()
             .zip(windows)
-            .map(|(map, w)| candidate(map, w.reference, w.at, w.deg))
+            .map(|(map, w)| candidate(map, w, frame))
             .collect())
     }
 
@@ -311,18 +312,36 @@ fn settings(config: &str) -> Result<Settings, String> {
 
 /// The best cell of the map of a window turned `deg`, whose pixel `reference` lies on frame
 /// point `anchor`: its score and where it is in the frame.
-fn candidate(map: &Map, reference: (f32, f32), anchor: (f32, f32), deg: f32) -> Candidate {
-    let (i, j) = peak(&map.values, map.rows, map.cols);
-    let (dx, dy) = (
-        map.offset + map.stride * j - reference.0,
-        map.offset + map.stride * i - reference.1,
-    );
-    let (s, c) = deg.to_radians().sin_cos();
+/// The window's best cell whose point lies on the `frame` (width, height): a turned window
+/// reaches past the frame's edges, where it shows the frame mirrored (crate::pixels), and a
+/// peak there is no place to go to (a search once answered 483 px above a 480-px frame's
+/// centre, which the host refuses).
+fn candidate(map: &Map, w: &Window, (width, height): (f32, f32)) -> Candidate {
+    let (s, c) = w.deg.to_radians().sin_cos();
+    let at = |i: f32, j: f32| {
+        let (dx, dy) = (
+            map.offset + map.stride * j - w.reference.0,
+            map.offset + map.stride * i - w.reference.1,
+        );
+        (w.at.0 + c * dx + s * dy, w.at.1 - s * dx + c * dy)
+    };
+    let on_frame = |(u, v): (f32, f32)| (0.0..=width - 1.0).contains(&u) && (0.0..=height - 1.0).contains(&v);
+    let values: Vec<f32> = (0..map.values.len())
+        .map(
+            |k| match on_frame(at((k / map.cols) as f32, (k % map.cols) as f32)) {
+                true => map.values[k],
+                false => 0.0,
+            },
+        )
+        .collect();
+    let (i, j) = peak(&values, map.rows, map.cols);
+    // (The refinement between cells may reach half a cell past an edge cell.)
+    let (u, v) = at(i, j);
     Candidate {
-        rotation_deg: deg,
-        score: map.values.iter().copied().fold(0.0, f32::max),
-        u: anchor.0 + c * dx + s * dy,
-        v: anchor.1 - s * dx + c * dy,
+        rotation_deg: w.deg,
+        score: values.iter().copied().fold(0.0, f32::max),
+        u: u.clamp(0.0, width - 1.0),
+        v: v.clamp(0.0, height - 1.0),
     }
 }
 
