@@ -17,6 +17,7 @@ use super::servo::image_to_table;
 use crate::ctx::{Ctx, T};
 use crate::value::{Args, Value, record};
 use cell_protocol::Pose;
+use graspnet::symmetry::{DEFAULT_THRESHOLD, Symmetry};
 
 /// Within this of the grasp point (px) the view is centred: below what the servo calls
 /// aligned (6 px), which is what the map's peak, not the grasp, was within.
@@ -33,6 +34,8 @@ const SPEED: f64 = 0.1;
 pub fn centre_on(ctx: &mut Ctx, args: &Args) -> anyhow::Result<Option<Value>> {
     let object = args.str("object");
     let demo = demo(ctx, object)?;
+    // The angles at which the object looks as taught, if a turn is needed.
+    let mut symmetry = None;
     let mut moves = 0;
     loop {
         let view = frame_now(ctx)?;
@@ -47,8 +50,8 @@ pub fn centre_on(ctx: &mut Ctx, args: &Args) -> anyhow::Result<Option<Value>> {
             && t.iou >= OUTLINE_MIN
             && t.colour_distance <= COLOUR_MAX
         {
-            // The gripper grasps the same turned half a revolution: the shorter way round.
-            let turn = (t.turn_deg + 90.0).rem_euclid(180.0) - 90.0;
+            let symmetry = symmetry.get_or_insert_with(|| Symmetry::detect(&demo.frame, DEFAULT_THRESHOLD).0);
+            let turn = shortest_turn(t.turn_deg, symmetry);
             let [du, dv] = t.grasp_shift_px;
             let [x, y] = image_to_table(du as f64, dv as f64, &ee, &ctx.config);
             let yaw = ee.yaw() + (turn as f64).to_radians();
@@ -89,4 +92,50 @@ pub fn centre_on(ctx: &mut Ctx, args: &Args) -> anyhow::Result<Option<Value>> {
         ));
     }
     Ok(Some(record([("moves", Value::Num(moves as f64))])))
+}
+
+/// The smallest turn of the wrist that shows the object as a turn of `turn_deg` does: the
+/// gripper grasps the same turned half a revolution, and the object looks the same at its
+/// symmetric angles. (The pink star looks alike every 72 degrees, and the best of its five
+/// near-equal fits once turned the wrist 88 degrees from -22, past joint 7's range: the cell
+/// refused the move, 3 of 102 development picks of one model.)
+fn shortest_turn(turn_deg: f32, symmetry: &Symmetry) -> f32 {
+    if symmetry.invariant {
+        return 0.0;
+    }
+    symmetry
+        .angles
+        .iter()
+        .map(|s| (turn_deg + s + 90.0).rem_euclid(180.0) - 90.0)
+        .min_by(|a, b| a.abs().total_cmp(&b.abs()))
+        .unwrap_or(turn_deg)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn symmetric_at(angles: &[f32]) -> Symmetry {
+        Symmetry {
+            angles: angles.to_vec(),
+            ..Symmetry::none()
+        }
+    }
+
+    #[test]
+    fn a_turn_is_the_shortest_of_those_that_show_the_object_alike() {
+        // No symmetry: the gripper's half revolution only.
+        assert_eq!(shortest_turn(100.0, &Symmetry::none()), -80.0);
+        assert_eq!(shortest_turn(-30.0, &Symmetry::none()), -30.0);
+        // A five-pointed star: 88 degrees is 16 from the next point.
+        let star = symmetric_at(&[0.0, 72.0, 144.0, -72.0, -144.0]);
+        assert!((shortest_turn(88.0, &star) - 16.0).abs() < 1e-4);
+        assert!((shortest_turn(-60.0, &star) - 12.0).abs() < 1e-4);
+        // Round: no turn.
+        let round = Symmetry {
+            invariant: true,
+            ..Symmetry::none()
+        };
+        assert_eq!(shortest_turn(37.0, &round), 0.0);
+    }
 }
