@@ -185,17 +185,17 @@ impl Node {
     fn run(&mut self, shutdown: &AtomicBool) -> anyhow::Result<()> {
         // Realtime: a late frame is worth nothing, drop it under congestion. Lockstep: the
         // controller waits for every frame, so a dropped one would stall both sides.
-        let camera_key = self.keys.camera(&self.sim.scene.cell.camera.name);
-        let frame_publisher = |cc| {
+        let publisher = |key: String, cc| {
             self.session
-                .declare_publisher(camera_key.clone())
+                .declare_publisher(key)
                 .congestion_control(cc)
                 .express(true)
                 .wait()
                 .map_err(|e| anyhow::anyhow!("{e}"))
         };
-        let frames_rt = frame_publisher(CongestionControl::Drop)?;
-        let frames_ls = frame_publisher(CongestionControl::Block)?;
+        let camera_key = self.keys.camera(&self.sim.scene.cell.camera.name);
+        let frames_rt = publisher(camera_key.clone(), CongestionControl::Drop)?;
+        let frames_ls = publisher(camera_key, CongestionControl::Block)?;
         let (watched, wake) = (self.watched.clone(), self.to_inbox.clone());
         frames_ls
             .matching_listener()
@@ -214,16 +214,8 @@ impl Node {
         // States likewise: a lockstep controller reads the states of the frame its command
         // advanced, and one dropped beside a frame left it waiting for the cell's timeout
         // (cells/panda-sim/tests/motion.rs stalled 20 s so, on a loaded machine).
-        let state_publisher = |cc| {
-            self.session
-                .declare_publisher(self.keys.state())
-                .congestion_control(cc)
-                .express(true)
-                .wait()
-                .map_err(|e| anyhow::anyhow!("{e}"))
-        };
-        let states_rt = state_publisher(CongestionControl::Drop)?;
-        let states_ls = state_publisher(CongestionControl::Block)?;
+        let states_rt = publisher(self.keys.state(), CongestionControl::Drop)?;
+        let states_ls = publisher(self.keys.state(), CongestionControl::Block)?;
         let mut events = Vec::new();
         while !shutdown.load(Ordering::Relaxed) {
             let frames = match self.clock {
