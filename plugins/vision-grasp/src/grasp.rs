@@ -317,14 +317,7 @@ fn settings(config: &str) -> Result<Settings, String> {
 /// peak there is no place to go to (a search once answered 483 px above a 480-px frame's
 /// centre, which the host refuses).
 fn candidate(map: &Map, w: &Window, (width, height): (f32, f32)) -> Candidate {
-    let (s, c) = w.deg.to_radians().sin_cos();
-    let at = |i: f32, j: f32| {
-        let (dx, dy) = (
-            map.offset + map.stride * j - w.reference.0,
-            map.offset + map.stride * i - w.reference.1,
-        );
-        (w.at.0 + c * dx + s * dy, w.at.1 - s * dx + c * dy)
-    };
+    let at = |i: f32, j: f32| w.frame_point(map.offset + map.stride * j, map.offset + map.stride * i);
     let on_frame = |(u, v): (f32, f32)| (0.0..=width - 1.0).contains(&u) && (0.0..=height - 1.0).contains(&v);
     let values: Vec<f32> = (0..map.values.len())
         .map(

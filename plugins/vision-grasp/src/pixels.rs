@@ -22,7 +22,7 @@ pub struct Window {
 
 impl Window {
     /// The frame point under window pixel (x, y).
-    fn frame_point(&self, x: f32, y: f32) -> (f32, f32) {
+    pub fn frame_point(&self, x: f32, y: f32) -> (f32, f32) {
         let (s, c) = self.deg.to_radians().sin_cos();
         let (dx, dy) = (x - self.reference.0, y - self.reference.1);
         (self.at.0 + c * dx + s * dy, self.at.1 - s * dx + c * dy)

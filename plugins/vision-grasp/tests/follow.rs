@@ -34,13 +34,11 @@ impl Maps for Sharp {
             .map(|w| {
                 let cells = |side: usize| (side - m.crop_size) / m.stride as usize + 1;
                 let (rows, cols) = (cells(w.size.1), cells(w.size.0));
-                let (s, c) = w.deg.to_radians().sin_cos();
                 let mut values = vec![0.0; rows * cols];
                 for i in 0..rows {
                     for j in 0..cols {
-                        let dx = m.offset + m.stride * j as f32 - w.reference.0;
-                        let dy = m.offset + m.stride * i as f32 - w.reference.1;
-                        let (u, v) = (w.at.0 + c * dx + s * dy, w.at.1 - s * dx + c * dy);
+                        let (u, v) =
+                            w.frame_point(m.offset + m.stride * j as f32, m.offset + m.stride * i as f32);
                         let d2 = (u - tu).powi(2) + (v - tv).powi(2);
                         let turned = if w.deg == 0.0 { 1.0 } else { 0.1 };
                         values[i * cols + j] = 0.9 * turned * (-d2 / (2.0 * SHARPNESS_PX.powi(2))).exp();

@@ -33,12 +33,12 @@ impl Maps for Margin {
             .map(|w| {
                 let cells = |side: usize| (side - m.crop_size) / m.stride as usize + 1;
                 let (rows, cols) = (cells(w.size.1), cells(w.size.0));
-                let (s, c) = w.deg.to_radians().sin_cos();
                 let values = (0..rows * cols)
                     .map(|k| {
-                        let dx = m.offset + m.stride * (k % cols) as f32 - w.reference.0;
-                        let dy = m.offset + m.stride * (k / cols) as f32 - w.reference.1;
-                        let p = (w.at.0 + c * dx + s * dy, w.at.1 - s * dx + c * dy);
+                        let p = w.frame_point(
+                            m.offset + m.stride * (k % cols) as f32,
+                            m.offset + m.stride * (k / cols) as f32,
+                        );
                         (0.99 * near(p, BEYOND)).max(0.6 * near(p, ON))
                     })
                     .collect();
