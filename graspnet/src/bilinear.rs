@@ -34,7 +34,8 @@ mod avx512 {
     fn gathered(frame: &Frame, us: &[f32; BLOCK], vs: &[f32; BLOCK], out: [&mut [f32]; 3]) {
         let (w, h) = (frame.width, frame.height);
         // SAFETY: loads of BLOCK values from arrays of BLOCK; the gathers read cells
-        // (x0 + {0, 1}, y0 + {0, 1}) of each plane, inside the frame by the check before them.
+        // (x0 + {0, 1}, y0 + {0, 1}) of each plane, inside the frame by the check before them
+        // (a pair's 8 bytes, unaligned, which gathers allow).
         unsafe {
             let (u, v) = (_mm512_loadu_ps(us.as_ptr()), _mm512_loadu_ps(vs.as_ptr()));
             const DOWN: i32 = _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC;
@@ -49,24 +50,30 @@ mod avx512 {
             let (fu, fv) = (_mm512_sub_ps(u, u0), _mm512_sub_ps(v, v0));
             let (x0, y0) = (_mm512_cvttps_epi32(u0), _mm512_cvttps_epi32(v0));
             let at = _mm512_add_epi32(_mm512_mullo_epi32(y0, _mm512_set1_epi32(w as i32)), x0);
-            let (one, down) = (_mm512_set1_epi32(1), _mm512_set1_epi32(w as i32));
-            let (at_r, at_d) = (_mm512_add_epi32(at, one), _mm512_add_epi32(at, down));
-            let at_dr = _mm512_add_epi32(at_d, one);
+            let at_d = _mm512_add_epi32(at, _mm512_set1_epi32(w as i32));
+            // A neighbour and the one to its right are one 64-bit element: gathering pairs
+            // reads half as many elements, and a gather's cost goes by its elements.
+            let halves = |at: __m512i| (_mm512_castsi512_si256(at), _mm512_extracti64x4_epi64::<1>(at));
+            let ((top_lo, top_hi), (down_lo, down_hi)) = (halves(at), halves(at_d));
+            let even = _mm512_setr_epi32(0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22, 24, 26, 28, 30);
+            let odd = _mm512_add_epi32(even, _mm512_set1_epi32(1));
             let lerp =
                 |a: __m512, b: __m512, f: __m512| _mm512_add_ps(a, _mm512_mul_ps(_mm512_sub_ps(b, a), f));
             for (plane, o) in frame.data.chunks_exact(w * h).zip(out) {
                 assert!(o.len() >= BLOCK, "an output block");
-                let p = plane.as_ptr();
-                let top = lerp(
-                    _mm512_i32gather_ps::<4>(at, p),
-                    _mm512_i32gather_ps::<4>(at_r, p),
-                    fu,
-                );
-                let bottom = lerp(
-                    _mm512_i32gather_ps::<4>(at_d, p),
-                    _mm512_i32gather_ps::<4>(at_dr, p),
-                    fu,
-                );
+                let p = plane.as_ptr() as *const f64;
+                let row = |lo: __m256i, hi: __m256i| {
+                    let (lo, hi) = (
+                        _mm512_castpd_ps(_mm512_i32gather_pd::<4>(lo, p)),
+                        _mm512_castpd_ps(_mm512_i32gather_pd::<4>(hi, p)),
+                    );
+                    let (left, right) = (
+                        _mm512_permutex2var_ps(lo, even, hi),
+                        _mm512_permutex2var_ps(lo, odd, hi),
+                    );
+                    lerp(left, right, fu)
+                };
+                let (top, bottom) = (row(top_lo, top_hi), row(down_lo, down_hi));
                 _mm512_storeu_ps(o.as_mut_ptr(), lerp(top, bottom, fv));
             }
         }
@@ -98,8 +105,8 @@ mod avx2 {
             return super::plain(frame, us, vs, [r, g, b]);
         }
         // SAFETY: loads of HALF values at 0 and HALF of arrays of BLOCK; the gathers read
-        // cells (x0 + {0, 1}, y0 + {0, 1}) of each plane, inside the frame by the check
-        // before them; the stores write HALF values at 0 and HALF of outputs of BLOCK or more.
+        // cells (x0 + {0, 1}, y0 + {0, 1}) of each plane (as pairs: `pairs`' promise), inside
+        // the frame by the check before them; the stores write HALF values at 0 and HALF of outputs of BLOCK or more.
         // A second half with a point near the edge sends the whole block the plain way,
         // which writes over the first.
         unsafe {
@@ -125,26 +132,39 @@ mod avx2 {
                 let (fu, fv) = (_mm256_sub_ps(u, u0), _mm256_sub_ps(v, v0));
                 let (x0, y0) = (_mm256_cvttps_epi32(u0), _mm256_cvttps_epi32(v0));
                 let at = _mm256_add_epi32(_mm256_mullo_epi32(y0, _mm256_set1_epi32(w as i32)), x0);
-                let (one, down) = (_mm256_set1_epi32(1), _mm256_set1_epi32(w as i32));
-                let (at_r, at_d) = (_mm256_add_epi32(at, one), _mm256_add_epi32(at, down));
-                let at_dr = _mm256_add_epi32(at_d, one);
+                let at_d = _mm256_add_epi32(at, _mm256_set1_epi32(w as i32));
                 let outs = [r.as_mut_ptr(), g.as_mut_ptr(), b.as_mut_ptr()];
                 for (plane, o) in frame.data.chunks_exact(w * h).zip(outs) {
-                    let p = plane.as_ptr();
-                    let top = lerp(
-                        _mm256_i32gather_ps::<4>(p, at),
-                        _mm256_i32gather_ps::<4>(p, at_r),
-                        fu,
-                    );
-                    let bottom = lerp(
-                        _mm256_i32gather_ps::<4>(p, at_d),
-                        _mm256_i32gather_ps::<4>(p, at_dr),
-                        fu,
-                    );
+                    let p = plane.as_ptr() as *const f64;
+                    let (top, bottom) = (pairs(p, at, fu), pairs(p, at_d, fu));
                     _mm256_storeu_ps(o.add(start), lerp(top, bottom, fv));
                 }
             }
         }
+    }
+
+    /// The neighbours at `at` and to their right, as avx512's `row`: eight pairs gathered as
+    /// 64-bit elements, split into left and right, and `lerp`ed by `fu`.
+    ///
+    /// # Safety
+    /// Each `at` and the cell after it lie in the plane `p` points to.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn pairs(p: *const f64, at: __m256i, fu: __m256) -> __m256 {
+        // SAFETY: as the caller promises.
+        let (lo, hi) = unsafe {
+            (
+                _mm256_castpd_ps(_mm256_i32gather_pd::<4>(p, _mm256_castsi256_si128(at))),
+                _mm256_castpd_ps(_mm256_i32gather_pd::<4>(p, _mm256_extracti128_si256::<1>(at))),
+            )
+        };
+        // Per 128-bit lane: pairs 0, 1 of `lo` and 0, 1 of `hi`; then the lanes in order.
+        const ORDER: i32 = 0b11_01_10_00;
+        let left =
+            _mm256_permute4x64_pd::<ORDER>(_mm256_castps_pd(_mm256_shuffle_ps::<0b10_00_10_00>(lo, hi)));
+        let right =
+            _mm256_permute4x64_pd::<ORDER>(_mm256_castps_pd(_mm256_shuffle_ps::<0b11_01_11_01>(lo, hi)));
+        lerp(_mm256_castpd_ps(left), _mm256_castpd_ps(right), fu)
     }
 
     /// `a + (b - a) * f`, unfused, as the point-at-a-time code.
