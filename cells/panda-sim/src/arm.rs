@@ -48,7 +48,7 @@ struct MovePlan {
     /// way round where only that keeps the joints within their limits.
     turn: Vector3<f64>,
     t0: f64,
-    duration: f64,
+    profile: Profile,
 }
 
 #[derive(Debug, Clone)]
@@ -287,17 +287,16 @@ impl Arm {
         }
         let dist = (goal.translation.vector - start.translation.vector).norm();
         let angle = turn.norm();
-        let duration = min_jerk_duration(dist, speed, self.limits.linear_accel).max(min_jerk_duration(
-            angle,
-            self.limits.angular_speed,
-            self.limits.angular_accel,
-        ));
+        let profile = Profile::fit(&[
+            (dist, speed, self.limits.linear_accel),
+            (angle, self.limits.angular_speed, self.limits.angular_accel),
+        ]);
         self.motion = Motion::Move(MovePlan {
             start,
             goal,
             turn,
             t0: now,
-            duration,
+            profile,
         });
         Ok(())
     }
@@ -400,13 +399,11 @@ impl Arm {
                 self.integrate(dt, events)
             }
             Motion::Move(plan) => {
-                let tau = ((now - plan.t0) / plan.duration.max(1e-9)).clamp(0.0, 1.0);
-                let (s, ds) = min_jerk(tau);
+                let (s, rate) = plan.profile.at(now - plan.t0);
                 self.reference = interpolate(&plan.start, &plan.goal, plan.turn, s);
-                let rate = ds / plan.duration.max(1e-9);
                 let dp = plan.goal.translation.vector - plan.start.translation.vector;
                 let dr = plan.turn;
-                if tau < 1.0 {
+                if now - plan.t0 < plan.profile.duration {
                     let ff = Vector6::new(dp.x, dp.y, dp.z, dr.x, dr.y, dr.z) * rate;
                     // Kept so that a stop in mid-move decelerates from the move's speed.
                     self.vel = Vector4::new(ff[0], ff[1], ff[2], ff[5]);
@@ -428,7 +425,7 @@ impl Arm {
                         duration_s: elapsed,
                     });
                     self.motion = Motion::Idle;
-                } else if elapsed > plan.duration + 3.0 {
+                } else if elapsed > plan.profile.duration + 3.0 {
                     events.push(ArmEvent::MoveFailed(ErrorReply::new(
                         ErrorCode::Timeout,
                         format!(
@@ -517,17 +514,128 @@ fn interpolate(a: &Isometry3<f64>, b: &Isometry3<f64>, turn: Vector3<f64>, s: f6
     )
 }
 
-/// Minimum-jerk profile: position and velocity (per unit of normalised time) at tau in [0, 1].
-fn min_jerk(tau: f64) -> (f64, f64) {
-    let t2 = tau * tau;
-    (
-        t2 * tau * (10.0 - 15.0 * tau + 6.0 * t2),
-        30.0 * t2 * (1.0 - tau) * (1.0 - tau),
-    )
+/// A move's timing: speed rises smoothly to a cruise, holds it, and falls as it rose.
+///
+/// Why not minimum jerk: its speed peaks at 1.875 times its mean, so a move capped at the
+/// collaborative speed spent most of its time well under it (a 0.285 m descent 2.14 s where
+/// this takes 1.39). Here the speed follows 3x^2 - 2x^3 over each ramp of `ramp` seconds:
+/// the acceleration is continuous and its peak (1.5 times cruise over ramp) is held to the
+/// limit.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Profile {
+    duration: f64,
+    ramp: f64,
 }
 
-/// Shortest minimum-jerk duration for a distance under a speed and an acceleration limit
-/// (the profile peaks at 1.875 d/T in speed and 5.774 d/T^2 in acceleration).
-fn min_jerk_duration(distance: f64, speed: f64, accel: f64) -> f64 {
-    (1.875 * distance / speed).max((5.774 * distance / accel).sqrt())
+impl Profile {
+    /// The shortest profile that keeps every axis `(distance, speed, accel)` within its
+    /// speed and acceleration, all axes on one timing (so that the line stays straight).
+    fn fit(axes: &[(f64, f64, f64)]) -> Profile {
+        let moving = || axes.iter().filter(|(d, _, _)| *d > 0.0);
+        // Each axis's own best ramp: long enough for its cruise speed, or half its move.
+        let ramp = moving()
+            .map(|&(d, v, a)| (1.5 * v / a).min((1.5 * d / a).sqrt()))
+            .fold(0.0, f64::max);
+        if ramp == 0.0 {
+            return Profile {
+                duration: 0.0,
+                ramp: 0.0,
+            };
+        }
+        // With that ramp, the cruise time each axis needs: its speed d / cruise within v and
+        // its peak acceleration 1.5 d / (cruise ramp) within a.
+        let cruise = moving()
+            .map(|&(d, v, a)| (d / v).max(1.5 * d / (a * ramp)))
+            .fold(ramp, f64::max);
+        Profile {
+            duration: ramp + cruise,
+            ramp,
+        }
+    }
+
+    /// The fraction of the way done `t` seconds in, and its rate (1/s).
+    fn at(&self, t: f64) -> (f64, f64) {
+        if self.duration <= 0.0 {
+            return (1.0, 0.0);
+        }
+        let t = t.clamp(0.0, self.duration);
+        let cruise = 1.0 / (self.duration - self.ramp);
+        // Into the first ramp (x of it done): the rise's distance and speed.
+        let rising = |t: f64| {
+            let x = t / self.ramp;
+            let x2 = x * x;
+            (
+                cruise * self.ramp * (x2 * x - 0.5 * x2 * x2),
+                cruise * (3.0 * x2 - 2.0 * x2 * x),
+            )
+        };
+        if t < self.ramp {
+            rising(t)
+        } else if t <= self.duration - self.ramp {
+            (cruise * (t - 0.5 * self.ramp), cruise)
+        } else {
+            let (s, v) = rising(self.duration - t);
+            (1.0 - s, v)
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Profile;
+
+    /// Distance, speed and acceleration along a profile, sampled every 0.1 ms.
+    fn walk(p: &Profile, distance: f64) -> (Vec<f64>, f64, f64) {
+        let dt = 1e-4;
+        let steps = (p.duration / dt).ceil() as usize + 1;
+        let s: Vec<f64> = (0..=steps).map(|k| p.at(k as f64 * dt).0 * distance).collect();
+        let v: Vec<f64> = s.windows(2).map(|w| (w[1] - w[0]) / dt).collect();
+        let top_v = v.iter().copied().fold(0.0, f64::max);
+        let top_a = v
+            .windows(2)
+            .map(|w| ((w[1] - w[0]) / dt).abs())
+            .fold(0.0, f64::max);
+        (s, top_v, top_a)
+    }
+
+    #[test]
+    fn a_move_stays_within_its_speed_and_acceleration_and_ends_where_it_should() {
+        // Long (a cruise), short (no cruise), tiny, and two axes of which the turn is slower.
+        for axes in [
+            vec![(0.285, 0.25, 1.5)],
+            vec![(0.02, 0.25, 1.5)],
+            vec![(1e-4, 0.25, 1.5)],
+            vec![(0.05, 0.25, 1.5), (1.2, 1.0, 6.0)],
+        ] {
+            let p = Profile::fit(&axes);
+            for &(d, v, a) in &axes {
+                let (s, top_v, top_a) = walk(&p, d);
+                assert_eq!(s[0], 0.0, "{axes:?}");
+                assert!(
+                    (s.last().unwrap() - d).abs() < 1e-12,
+                    "{axes:?}: ends at {}",
+                    s.last().unwrap()
+                );
+                assert!(s.windows(2).all(|w| w[1] >= w[0]), "{axes:?}: never backwards");
+                assert!(top_v <= v * 1.0001, "{axes:?}: {top_v} m/s over {v}");
+                assert!(top_a <= a * 1.01, "{axes:?}: {top_a} m/s^2 over {a}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_long_move_cruises_at_its_speed() {
+        // The pick's descent at the collaborative speed: minimum jerk took 2.14 s.
+        let p = Profile::fit(&[(0.285, 0.25, 1.5)]);
+        assert!((p.duration - (0.285 / 0.25 + 0.25)).abs() < 1e-9, "{p:?}");
+        let (_, top_v, _) = walk(&p, 0.285);
+        assert!(top_v > 0.2499, "{top_v}");
+    }
+
+    #[test]
+    fn nothing_to_do_takes_no_time() {
+        let p = Profile::fit(&[(0.0, 0.25, 1.5), (0.0, 1.0, 6.0)]);
+        assert_eq!(p.duration, 0.0);
+        assert_eq!(p.at(0.0), (1.0, 0.0));
+    }
 }

@@ -57,7 +57,9 @@ fn hover_over(c: &Cell, sim: &Sim, xy: [f64; 2], yaw: f64) -> Frame {
     let done = c
         .move_to(Pose::top_down([xy[0], xy[1], z], yaw), None, T)
         .unwrap();
-    c.next_frame_after(done.stamp_ns, T).unwrap()
+    // The frame of the move's last step may be stamped as the move: a lockstep cell then
+    // waits for a command before the next (what `frame_after_move` sends).
+    c.frame_after_move(done.stamp_ns, T).unwrap()
 }
 
 #[test]
