@@ -106,7 +106,8 @@ mod avx2 {
         }
         // SAFETY: loads of HALF values at 0 and HALF of arrays of BLOCK; the gathers read
         // cells (x0 + {0, 1}, y0 + {0, 1}) of each plane (as pairs: `pairs`' promise), inside
-        // the frame by the check before them; the stores write HALF values at 0 and HALF of outputs of BLOCK or more.
+        // the frame by the check before them; the stores write HALF values at 0 and HALF of
+        // outputs of BLOCK or more.
         // A second half with a point near the edge sends the whole block the plain way,
         // which writes over the first.
         unsafe {
